@@ -8,9 +8,10 @@ It prints
 
 1. the whole ``assured synth FILE --json`` process for each file, pinned to core 0 (start-up,
    imports, parsing, composition, synthesis and minimisation all count), best of ``--repeat``;
-2. in-process stages, best of ``--repeat``: YAML read (parse, validate, build the environment)
-   and FSP parse and compose (the plant and the control problem), then synthesis of each
-   problem; and the FSP parser itself, loaded from the shipped tables or built from the grammar.
+2. in-process stages, best of ``--repeat``, each with the cyclic garbage collector off as in
+   ``assured synth``: YAML read (parse, validate, build the environment) and FSP parse and
+   compose (the plant and the control problem), then synthesis of each problem; and the FSP
+   parser itself, loaded from the shipped tables or built from the grammar.
 
     python benchmarks/fsp.py [--size 32] [--repeat 5]
 
@@ -20,6 +21,7 @@ Target: FSP within 1.5x of YAML.
 from __future__ import annotations
 
 import argparse
+import gc
 import json
 import shutil
 import sys
@@ -51,14 +53,43 @@ T = TypeVar("T")
 
 
 def best(repeat: int, work: Callable[[], T]) -> tuple[float, T]:
-    """Best wall seconds of ``repeat`` calls of ``work``, and the last result."""
+    """Best wall seconds of ``repeat`` calls of ``work``, and the last result. Each call runs
+    as ``assured synth`` runs it, with the cyclic garbage collector off
+    (``assured.cli.quick_process``), after a collection of what the calls before left."""
     fastest = float("inf")
     result: T
     for _ in range(repeat):
-        began = time.perf_counter()
-        result = work()
-        fastest = min(fastest, time.perf_counter() - began)
+        gc.collect()
+        gc.disable()
+        try:
+            began = time.perf_counter()
+            result = work()
+            fastest = min(fastest, time.perf_counter() - began)
+        finally:
+            gc.enable()
     return fastest, result
+
+
+def staged(run: Callable[[Callable[[], None]], None]) -> list[float]:
+    """Wall seconds of each stage of ``run``, which calls the function it is given at the end
+    of every stage; run as ``assured synth`` runs it: the cyclic garbage collector off
+    (``assured.cli.quick_process``), after a collection of what the runs before left."""
+    times: list[float] = []
+    gc.collect()
+    gc.disable()
+    try:
+        last = time.perf_counter()
+
+        def lap() -> None:
+            nonlocal last
+            now = time.perf_counter()
+            times.append(now - last)
+            last = now
+
+        run(lap)
+    finally:
+        gc.enable()
+    return times
 
 
 def whole_process(paths: list[Path], repeat: int) -> list[tuple[float, float]]:
@@ -119,30 +150,54 @@ def main() -> None:
         print(f"FSP / YAML = {ratio:.2f}x (target {TARGET}x): "
               f"{'met' if ratio <= TARGET else 'NOT met'}")
 
-        print(f"\nin process, best of {repeat} (milliseconds)")
-        read_s, _ = best(repeat, lambda: load_mission(yaml_path))
-        parse_s, program = best(repeat, lambda: parse_program(text, str(fsp_path)))
-        compose_s, _ = best(repeat, lambda: FspModel(program).control_problem())
-        synth_yaml_s, _ = best(repeat, lambda: synthesize(mission.problem))
-        synth_fsp_s, _ = best(repeat, lambda: synthesize(fsp_problem))
-        grammar = grammar_text()
-        tables_s, _ = best(repeat, lambda: load_tables(grammar))
-        build_s, _ = best(max(1, repeat // 2), lambda: build_parser(grammar))
-        yaml_total = read_s + synth_yaml_s
-        fsp_total = parse_s + compose_s + synth_fsp_s
+        print(f"\nin process, best of {repeat}, the YAML and FSP runs alternating "
+              "(milliseconds)")
+        yaml_stages = ["read", "synthesise"]
+        fsp_stages = ["parse", "compose", "synthesise"]
+        fastest: dict[str, float] = {}
+
+        def keep(key: str, seconds: float) -> None:
+            fastest[key] = min(fastest.get(key, float("inf")), seconds)
+
+        def yaml_run(lap: Callable[[], None]) -> None:
+            loaded = load_mission(yaml_path)
+            lap()
+            synthesize(loaded.problem)
+            lap()
+
+        def fsp_run(lap: Callable[[], None]) -> None:
+            program = parse_program(text, str(fsp_path))
+            lap()
+            problem = FspModel(program).control_problem()
+            lap()
+            synthesize(problem)
+            lap()
+
+        for _ in range(repeat):
+            for prefix, run, stages in (("yaml", yaml_run, yaml_stages),
+                                        ("fsp", fsp_run, fsp_stages)):
+                times = staged(run)
+                for stage, seconds in zip(stages, times, strict=True):
+                    keep(f"{prefix} {stage}", seconds)
+                keep(f"{prefix} total", sum(times))
         rows = [
-            ("YAML read (parse, validate, environment)", read_s, None),
-            ("FSP parse", None, parse_s),
-            ("FSP compose (plant, control problem)", None, compose_s),
-            ("synthesise", synth_yaml_s, synth_fsp_s),
-            ("total", yaml_total, fsp_total),
+            ("YAML read (parse, validate, environment)", fastest["yaml read"], None),
+            ("FSP parse", None, fastest["fsp parse"]),
+            ("FSP compose (plant, control problem)", None, fastest["fsp compose"]),
+            ("synthesise", fastest["yaml synthesise"], fastest["fsp synthesise"]),
+            ("total (best run)", fastest["yaml total"], fastest["fsp total"]),
         ]
         print(f"{'stage':42} {'YAML':>8} {'FSP':>8}")
         for stage, yaml_part, fsp_part in rows:
             shown = [f"{v * 1000:8.1f}" if v is not None else f"{'':8}"
                      for v in (yaml_part, fsp_part)]
             print(f"{stage:42} {shown[0]} {shown[1]}")
-        print(f"FSP / YAML = {fsp_total / yaml_total:.2f}x")
+        ratio = fastest["fsp total"] / fastest["yaml total"]
+        print(f"FSP / YAML = {ratio:.2f}x (target {TARGET}x): "
+              f"{'met' if ratio <= TARGET else 'NOT met'}")
+        grammar = grammar_text()
+        tables_s, _ = best(repeat, lambda: load_tables(grammar))
+        build_s, _ = best(max(1, repeat // 2), lambda: build_parser(grammar))
         print(f"FSP parser, once per process: {tables_s * 1000:.1f} ms from the shipped tables, "
               f"{build_s * 1000:.1f} ms built from the grammar")
 

@@ -22,6 +22,8 @@ import itertools
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from typing import Any, TypeVar
 
+import numpy as np
+
 from assured.errors import SourceLocation
 from assured.planning.fsp import nodes as n
 from assured.planning.fsp.nodes import FspError, error_at
@@ -92,6 +94,7 @@ class Context:
         self._compiled: dict[int, Evaluator] = {}
         self._closures: dict[int, Evaluator] = {}
         self._generated = _Generated(self)
+        self._vectorised = _Vectorised(self)
         self._singles: dict[int, Callable[[Scope], str] | None] = {}
         self._depth = 0
 
@@ -257,9 +260,14 @@ class Context:
         """
         found = self._compiled.get(id(expr))
         if found is None:
-            slow = self._closure(expr)
-            fast = self._generated.function(expr)
-            found = slow if fast is None else _first_fast(fast, slow)
+            try:
+                slow = self._closure(expr)
+            except RecursionError:  # chains of && || + - are flat; this is deep nesting
+                raise self.error(
+                    "this expression is nested too deeply to be evaluated; split it into "
+                    "const or def definitions", expr.where,
+                ) from None
+            found = _warmed(lambda: self._generated.function(expr), slow)
             self._compiled[id(expr)] = found
         return found
 
@@ -341,12 +349,27 @@ class Context:
         return call
 
     def _binary(self, expr: n.BinOp) -> Evaluator:
-        left, right = self._closure(expr.left), self._closure(expr.right)
         op = expr.op
-        if op == "&&":
-            return lambda s: int(bool(left(s)) and bool(right(s)))
-        if op == "||":
-            return lambda s: int(bool(left(s)) or bool(right(s)))
+        # chains (a || b || c, a + b - c) become one closure over their operands, so that a
+        # long chain costs no recursion: left to right, with the short circuits of && and ||
+        if op in _CONNECTIVE:
+            parts = [self._closure(e) for e in _Generated.chain(expr, op)]
+            if op == "&&":
+                return lambda s: int(all(part(s) for part in parts))
+            return lambda s: int(any(part(s) for part in parts))
+        if op in _SUM:
+            first, rest = _sum_chain(expr)
+            start = self._closure(first)
+            terms = [(sign == "+", self._closure(e)) for sign, e in rest]
+
+            def total(scope: Scope) -> int:
+                value = start(scope)
+                for plus, term in terms:
+                    value = value + term(scope) if plus else value - term(scope)
+                return value
+
+            return total
+        left, right = self._closure(expr.left), self._closure(expr.right)
         if op in ("/", "%"):
             function: Callable[[int, int], int] = _java_div if op == "/" else _java_mod
 
@@ -380,6 +403,18 @@ class Context:
         single = self._singles[key]
         if single is not None:
             return [(single(scope), scope)]
+        if not any(isinstance(part, n.IndexBind) for part in label.parts):
+            # nothing binds: the scope stays, and the actions are the product of the pieces
+            choices = [[piece for piece, _ in self._part(part, scope)] for part in label.parts]
+            count = 1
+            for options in choices:
+                count *= len(options)
+            if count > self.max_expansion:
+                raise self.error(
+                    f"this label names more than {self.max_expansion} actions; make its ranges "
+                    "smaller", label.where,
+                )
+            return [(".".join(combination), scope) for combination in itertools.product(*choices)]
         results: list[tuple[str, Scope]] = [("", scope)]
         for part in label.parts:
             grown: list[tuple[str, Scope]] = []
@@ -407,7 +442,7 @@ class Context:
                 )
         return results
 
-    def _is_single(self, label: n.Label) -> bool:
+    def is_single_label(self, label: n.Label) -> bool:
         """Whether every part of ``label`` is a name or an index value that is not a range or a
         set, so that the label names exactly one action."""
         return all(
@@ -422,7 +457,7 @@ class Context:
         """Python text, over the scope ``s``, of the one action a single label names
         (``go[r][c+1]``), for :meth:`generate`; None for a label that names several actions or
         whose indices cannot be generated. A negative index raises ``ValueError`` in it."""
-        if not self._is_single(label):
+        if not self.is_single_label(label):
             return None
         texts: list[str] = []
         for part in label.parts:
@@ -430,7 +465,7 @@ class Context:
                 texts.append(repr(part.text))
             else:
                 assert isinstance(part, n.IndexValue)
-                inner = self._generated.text(part.expr, None)
+                inner = self._generated.text_of(part.expr)
                 if inner is None:
                     return None
                 # the value is named, not evaluated twice; a negative one raises in _ix
@@ -440,12 +475,12 @@ class Context:
     def condition_text(self, expr: n.Expr) -> str | None:
         """Python text, over the scope ``s``, of whether ``expr`` holds (a Python truth value,
         for a guard), for :meth:`generate`; None when it cannot be generated."""
-        return self._generated.condition(expr, None)
+        return self._generated.condition_of(expr)
 
     def expression_text(self, expr: n.Expr) -> str | None:
         """Python text, over the scope ``s``, of ``expr`` for :meth:`generate` (None when it
         cannot be generated, see :class:`_Generated`)."""
-        return self._generated.text(expr, None)
+        return self._generated.text_of(expr)
 
     def generate(self, source: str) -> Callable[..., Any] | None:
         """``source`` (a ``lambda`` built from :meth:`expression_text` and :meth:`label_text`)
@@ -456,23 +491,41 @@ class Context:
         made = self._generated.compile(source)
         return made if callable(made) else None
 
+    def vector_text(self, expr: n.Expr) -> str | None:
+        """Python text of ``expr`` over a scope ``s`` whose variables may be numpy arrays (one
+        value per index combination): the value for every combination at once, for
+        :meth:`vector_generate` (see :class:`_Vectorised`); None when it cannot be generated."""
+        return self._vectorised.text_of(expr)
+
+    def vector_condition(self, expr: n.Expr) -> str | None:
+        """Like :meth:`vector_text`, for whether ``expr`` holds (a boolean array)."""
+        return self._vectorised.condition_of(expr)
+
+    def vector_generate(self, source: str) -> Callable[..., Any] | None:
+        """``source`` (a ``lambda`` built from :meth:`vector_text` and :meth:`vector_condition`)
+        compiled in the namespace of the vectorised functions, or None. Calling it raises
+        ``ArithmeticError`` (a zero divisor, a value that might not fit in 62 bits) or
+        ``LookupError`` (an unbound variable) where the exact evaluation might differ or fail;
+        the caller then evaluates one combination at a time."""
+        made = self._vectorised.compile(source)
+        return made if callable(made) else None
+
     def _single(self, label: n.Label) -> Callable[[Scope], str] | None:
         """For a label whose parts are names and index values that are not ranges or sets, the
         function of the scope that gives its action (generated, see :class:`_Generated`); None
         for other labels."""
-        if not self._is_single(label):
+        if not self.is_single_label(label):
             return None
-        text = self.label_text(label)
-        fast = None if text is None else self.generate(f"lambda s: {text}")
-        # behind a generated function the indices are evaluated only to report its error
-        evaluator = self.evaluator if fast is None else self._closure
+        if all(isinstance(part, n.NamePart) for part in label.parts):
+            action = ".".join(part.text for part in label.parts)  # type: ignore[union-attr]
+            return lambda scope: action
         pieces: list[str | tuple[Evaluator, SourceLocation]] = []
         for part in label.parts:
             if isinstance(part, n.NamePart):
                 pieces.append(part.text)
             else:
                 assert isinstance(part, n.IndexValue)
-                pieces.append((evaluator(part.expr), part.where))
+                pieces.append((self._closure(part.expr), part.where))
         index = self._index
 
         def build(scope: Scope) -> str:
@@ -485,11 +538,15 @@ class Context:
                     out.append(str(value) if value >= 0 else index(value, piece[1]))
             return ".".join(out)
 
-        return build if fast is None else _first_fast(fast, build)
+        def generated() -> Callable[[Scope], str] | None:
+            text = self.label_text(label)
+            return None if text is None else self.generate(f"lambda s: {text}")
+
+        return _warmed(generated, build)
 
     def indices(self, exprs: Sequence[n.Expr]) -> Callable[[Scope], tuple[int, ...]]:
         """The values of ``exprs`` as one function of the scope (generated when possible)."""
-        texts = [self._generated.text(e, None) for e in exprs]
+        texts = [self._generated.text_of(e) for e in exprs]
         fast = None if None in texts else self.generate(
             "lambda s: (" + "".join(f"{t}, " for t in texts) + ")"
         )
@@ -581,6 +638,33 @@ class Context:
 _R = TypeVar("_R")
 
 
+#: Calls of an expression or a label evaluated by closures before a function is generated for
+#: it: generating and compiling costs tens of microseconds, as much as a few hundred closure
+#: evaluations, and most constants, ranges and labels of a file are evaluated once or twice.
+WARM_UP_CALLS = 4
+
+
+def _warmed(generate: Callable[[], Callable[[Scope], _R] | None],
+            slow: Callable[[Scope], _R]) -> Callable[[Scope], _R]:
+    """``slow`` for the first :data:`WARM_UP_CALLS` calls, then the function ``generate``
+    makes (with ``slow`` behind it, see :func:`_first_fast`), or ``slow`` when it makes none."""
+    calls = 0
+    current: Callable[[Scope], _R] | None = None
+
+    def evaluate(scope: Scope) -> _R:
+        nonlocal calls, current
+        if current is not None:
+            return current(scope)
+        calls += 1
+        if calls <= WARM_UP_CALLS:
+            return slow(scope)
+        fast = generate()
+        current = slow if fast is None else _first_fast(fast, slow)
+        return current(scope)
+
+    return evaluate
+
+
 def _first_fast(fast: Callable[[Scope], _R], slow: Callable[[Scope], _R]) -> Callable[[Scope], _R]:
     """``fast``, and ``slow`` when ``fast`` raises (``slow`` then raises the error to report)."""
     def evaluate(scope: Scope) -> _R:
@@ -594,6 +678,19 @@ def _first_fast(fast: Callable[[Scope], _R], slow: Callable[[Scope], _R]) -> Cal
 
 #: Python text of the FSP operators (booleans are the integers 0 and 1, as in LTSA).
 _ARITHMETIC = {"+": "+", "-": "-", "*": "*"}
+_SUM = ("+", "-")
+
+
+def _sum_chain(expr: n.BinOp) -> tuple[n.Expr, list[tuple[str, n.Expr]]]:
+    """``a + b - c`` (left-associative) as ``a`` and ``[("+", b), ("-", c)]``, walking the
+    left spine without recursion."""
+    rest: list[tuple[str, n.Expr]] = []
+    node: n.Expr = expr
+    while isinstance(node, n.BinOp) and node.op in _SUM:
+        rest.append((node.op, node.right))
+        node = node.left
+    rest.reverse()
+    return node, rest
 _RELATION = {"==": "==", "!=": "!=", "<": "<", "<=": "<=", ">": ">", ">=": ">="}
 _CONNECTIVE = {"&&": "and", "||": "or"}
 
@@ -616,9 +713,24 @@ class _Generated:
         self.functions: dict[str, str | None] = {}  # def name -> Python name, None: not made
         self.busy: set[str] = set()
 
+    def text_of(self, expr: n.Expr) -> str | None:
+        """:meth:`text` over the scope ``s``; None also for a tree nested too deeply to print
+        (the closures then evaluate it, or report it)."""
+        try:
+            return self.text(expr, None)
+        except RecursionError:
+            return None
+
+    def condition_of(self, expr: n.Expr) -> str | None:
+        """:meth:`condition` over the scope ``s``, None as :meth:`text_of` says."""
+        try:
+            return self.condition(expr, None)
+        except RecursionError:
+            return None
+
     def function(self, expr: n.Expr) -> Evaluator | None:
         """``expr`` as a Python function of the scope, or None when it cannot be generated."""
-        text = self.text(expr, None)
+        text = self.text_of(expr)
         if text is None:
             return None
         made = self.compile(f"lambda s: {text}")
@@ -651,6 +763,14 @@ class _Generated:
         if expr.op in _CONNECTIVE:
             joined = self.condition(expr, params)
             return None if joined is None else f"(1 if {joined} else 0)"
+        if expr.op in _SUM:  # flat: Python adds left to right as FSP does
+            first, rest = _sum_chain(expr)
+            texts = [self.text(first, params), *(self.text(e, params) for _, e in rest)]
+            if any(t is None for t in texts):
+                return None
+            signs = ["", *(f" {sign} " for sign, _ in rest)]
+            return "(" + "".join(f"{sign}{text}" for sign, text in zip(signs, texts,
+                                                                        strict=True)) + ")"
         left, right = self.text(expr.left, params), self.text(expr.right, params)
         if left is None or right is None:
             return None
@@ -739,3 +859,136 @@ class _Generated:
                 made = python_name
         self.functions[name] = made
         return made
+
+
+#: Bound on the magnitude of the values of vectorised arithmetic (int64 holds 2**63 - 1).
+_VECTOR_LIMIT = 2**62
+
+
+def _magnitude(value: Any) -> int:
+    if isinstance(value, np.ndarray):
+        return int(np.abs(value).max()) if value.size else 0
+    return abs(int(value))
+
+
+def _fits(*values: Any) -> None:
+    """Raise OverflowError unless the result of adding or multiplying ``values`` surely fits."""
+    if any(_magnitude(v) >= _VECTOR_LIMIT for v in values):
+        raise OverflowError("a value of a vectorised expression may not fit in 62 bits")
+
+
+def _v_sum(first: Any, *signed: Any) -> Any:
+    """``first + a - b ...`` from ``first, 1, a, -1, b, ...``, left to right."""
+    total = first
+    for k in range(0, len(signed), 2):
+        term = signed[k + 1]
+        _fits(_magnitude(total) + _magnitude(term))
+        total = total + term if signed[k] > 0 else total - term
+    return total
+
+
+def _v_mul(a: Any, b: Any) -> Any:
+    _fits(_magnitude(a) * _magnitude(b))
+    return a * b
+
+
+def _v_neg(a: Any) -> Any:
+    _fits(a)
+    return -a
+
+
+def _v_div(a: Any, b: Any) -> Any:
+    """Java's quotient (truncated towards zero) of arrays or integers."""
+    if np.any(np.asarray(b) == 0):
+        raise ZeroDivisionError("a divisor is zero for some index values")
+    _fits(a, b)
+    quotient = np.abs(a) // np.abs(b)
+    return np.where((np.asarray(a) >= 0) == (np.asarray(b) >= 0), quotient, -quotient)
+
+
+def _v_mod(a: Any, b: Any) -> Any:
+    return a - b * _v_div(a, b)
+
+
+def _v_all(*values: Any) -> Any:
+    result = values[0]
+    for value in values[1:]:
+        result = np.logical_and(result, value)
+    return result
+
+
+def _v_any(*values: Any) -> Any:
+    result = values[0]
+    for value in values[1:]:
+        result = np.logical_or(result, value)
+    return result
+
+
+def _v_int(value: Any) -> Any:
+    """A truth value (boolean array or Python bool) as FSP's 0 or 1."""
+    return np.asarray(value, dtype=np.int64)
+
+
+_VECTOR_ARITHMETIC = {"*": "_v_mul", "/": "_v_div", "%": "_v_mod"}
+_VECTOR_CONNECTIVE = {"&&": "_v_all", "||": "_v_any"}
+
+
+class _Vectorised(_Generated):
+    """Expressions compiled into numpy functions: the same tree printing as :class:`_Generated`
+    (constants folded, ``def`` bodies as functions of their own), but variables may be arrays
+    of int64, so one call evaluates an expression for every index combination of a local
+    process. Both sides of ``&&``, ``||`` are evaluated: since expressions have no side effects
+    that only matters for errors, and every operation that could fail or differ from the exact
+    evaluation (a zero divisor, a value that might not fit in 62 bits) raises instead, so that
+    the caller falls back to the exact evaluation. O(size of the tree) numpy operations a call.
+    """
+
+    def __init__(self, context: Context) -> None:
+        super().__init__(context)
+        self.namespace.update({
+            "np": np, "_v_sum": _v_sum, "_v_mul": _v_mul, "_v_neg": _v_neg,
+            "_v_div": _v_div, "_v_mod": _v_mod, "_v_all": _v_all, "_v_any": _v_any,
+            "_v_int": _v_int,
+        })
+
+    def text(self, expr: n.Expr, params: Mapping[str, str] | None) -> str | None:
+        if isinstance(expr, n.Num | n.Var | n.Name | n.Call):
+            return super().text(expr, params)
+        if isinstance(expr, n.Unary):
+            if expr.op == "!":
+                inner = self.condition(expr.operand, params)
+                return None if inner is None else f"_v_int(np.logical_not({inner}))"
+            operand = self.text(expr.operand, params)
+            return None if operand is None else f"_v_neg({operand})"
+        if expr.op in _CONNECTIVE or expr.op in _RELATION:
+            held = self.condition(expr, params)
+            return None if held is None else f"_v_int({held})"
+        if expr.op in _SUM:  # flat, as in _Generated
+            first, rest = _sum_chain(expr)
+            texts = [self.text(first, params), *(self.text(e, params) for _, e in rest)]
+            if any(t is None for t in texts):
+                return None
+            signs = ["", *(f", {1 if sign == '+' else -1}, " for sign, _ in rest)]
+            return "_v_sum(" + "".join(f"{sign}{text}" for sign, text in zip(signs, texts,
+                                                                             strict=True)) + ")"
+        left, right = self.text(expr.left, params), self.text(expr.right, params)
+        if left is None or right is None:
+            return None
+        return f"{_VECTOR_ARITHMETIC[expr.op]}({left}, {right})"
+
+    def condition(self, expr: n.Expr, params: Mapping[str, str] | None) -> str | None:
+        if isinstance(expr, n.Unary) and expr.op == "!":
+            inner = self.condition(expr.operand, params)
+            return None if inner is None else f"np.logical_not({inner})"
+        if isinstance(expr, n.BinOp) and expr.op in _CONNECTIVE:
+            parts = [self.condition(e, params) for e in self.chain(expr, expr.op)]
+            if any(p is None for p in parts):
+                return None
+            return f"{_VECTOR_CONNECTIVE[expr.op]}({', '.join(str(p) for p in parts)})"
+        if isinstance(expr, n.BinOp) and expr.op in _RELATION:
+            left, right = self.text(expr.left, params), self.text(expr.right, params)
+            if left is None or right is None:
+                return None
+            return f"({left} {_RELATION[expr.op]} {right})"
+        value = self.text(expr, params)
+        return None if value is None else f"({value} != 0)"

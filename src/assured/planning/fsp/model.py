@@ -246,8 +246,7 @@ class FspModel:
         # MTSA sets often list every index combination (go[R][C]) although the plant never
         # offers some of them; those are dropped. A name no plant action has is a typo.
         outside = [a for a in listed if a not in known]
-        shapes = _shapes(lts.actions) if outside else set()
-        unknown = [a for a in outside if _shape(a) not in shapes]
+        unknown = _unknown_shapes(outside, lts.actions)
         if unknown:
             raise ctx.error(
                 f"controllable action {unknown[0]} is not an action of the plant {lts.name} "
@@ -403,22 +402,25 @@ class FspModel:
 _NUMBER_PART = re.compile(r"(?<![^.])[0-9]+(?![^.])")
 
 
-#: the same, in a text of labels one a line
-_NUMBER_PART_LINES = re.compile(r"(?<![^.\n])[0-9]+(?![^.\n])")
-
-
 def _shape(action: str) -> str:
     """``go.1.2`` -> ``go.#.#``: the family of an indexed action (one regular expression
     substitution, O(length))."""
     return _NUMBER_PART.sub("#", action)
 
 
-def _shapes(actions: Sequence[str]) -> set[str]:
-    """``{_shape(a) for a in actions}``, by one substitution over the labels joined one a line
-    (labels hold no line break), O(total length)."""
-    if not actions:
-        return set()
-    return set(_NUMBER_PART_LINES.sub("#", "\n".join(actions)).split("\n"))
+def _unknown_shapes(actions: Sequence[str], plant: Sequence[str]) -> list[str]:
+    """The actions whose shape (:func:`_shape`) no plant action has. Only the plant actions
+    with the first name of a wanted shape are looked at, and the search stops once every shape
+    was seen: O(len(plant)) string splits at worst, few substitutions."""
+    wanted = {_shape(a) for a in actions}
+    heads = {shape.split(".", 1)[0] for shape in wanted}
+    missing = set(wanted)
+    for action in plant:
+        if not missing:
+            break
+        if action.split(".", 1)[0] in heads:
+            missing.discard(_shape(action))
+    return [a for a in actions if _shape(a) in missing]
 
 
 def _plant_name(plant: n.ParList | n.ParReference) -> str:

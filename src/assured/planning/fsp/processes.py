@@ -21,8 +21,11 @@ Programs", ch. 2-4 and appendix) as LTSA implements it:
   uses observational equivalence, which also merges ``tau`` steps); ``deterministic`` is the
   subset construction over ``tau``-closures.
 
-A sequential process costs O(S x A) evaluations of guards, labels and indices for S states and
-A alternatives per state (generated Python functions, see
+A sequential process made of indexed local processes whose alternatives each take one action
+to an indexed local process (a grid robot's ``Rest[r][c]`` and ``Moving[r][c]``) is compiled over
+whole index ranges at once by :func:`~assured.planning.fsp.bulk.compile_indexed`, into the same
+LTS. Any other costs O(S x A) evaluations of guards, labels and indices for S states and A
+alternatives per state (generated Python functions, see
 :class:`~assured.planning.fsp.evaluate.Context`; the simple alternatives of a choice, one
 action to an indexed local process, are evaluated together by one function a state), a lookup
 per transition into a state already built, plus the sort of its alphabet; the LTS is built
@@ -42,6 +45,7 @@ from assured.errors import InputError, SourceLocation
 from assured.planning.automaton import VIOLATION, Monitor
 from assured.planning.bisim import minimise
 from assured.planning.fsp import nodes as n
+from assured.planning.fsp.bulk import compile_indexed
 from assured.planning.fsp.evaluate import Context, Scope, suggest
 from assured.planning.fsp.formulas import FormulaBuilder
 from assured.planning.labels import TAU
@@ -75,6 +79,20 @@ def _lts(
 ) -> LTS:
     return LTS(tuple(actions), frozenset(), num_states, src, act, dst, initial, name,
                tuple(names) if names is not None else None)
+
+
+def _sorted_lts(met: Sequence[str], num_states: int, src: IntArray, codes: IntArray,
+                dst: IntArray, initial: int, name: str, names: Sequence[str]) -> LTS:
+    """The LTS of transitions whose actions are numbered in the order ``met`` lists them, with
+    the alphabet sorted (:func:`sorted_labels`) and the numbers changed to match: the order in
+    which an exploration met the actions must not show in the order of actions, by which
+    strategy extraction breaks ties between equally good moves."""
+    actions = sorted_labels(met)
+    code = {action: k for k, action in enumerate(met)}
+    position = np.empty(len(actions), dtype=np.int64)
+    position[[code[a] for a in actions]] = np.arange(len(actions), dtype=np.int64)
+    act = position[codes] if len(codes) else np.zeros(0, np.int64)
+    return _lts(actions, num_states, src, act, dst, initial, name, names)
 
 
 def _deduplicated(lts: LTS) -> LTS:
@@ -437,8 +455,10 @@ class SequentialCompiler:
     """Compiles one sequential process definition called with given parameter values."""
 
     def __init__(self, context: Context, definition: n.ProcessDef, scope: Scope,
-                 max_states: int) -> None:
+                 max_states: int, *, at_once: bool = True) -> None:
         self.ctx = context
+        #: try :func:`~assured.planning.fsp.bulk.compile_indexed` first (False: state by state)
+        self.at_once = at_once
         self.definition = definition
         self.base = dict(scope)
         self.max_states = max_states
@@ -603,6 +623,17 @@ class SequentialCompiler:
         """
         ctx = self.ctx
         definition = self.definition
+        if self.at_once:
+            indexed = compile_indexed(ctx, definition, self.base, self.locals, self.max_states)
+            if indexed is not None:
+                if indexed.in_order:
+                    lts = _lts(indexed.actions, indexed.num_states, indexed.src, indexed.act,
+                               indexed.dst, 0, definition.name, indexed.names)
+                else:
+                    lts = _sorted_lts(indexed.actions, indexed.num_states, indexed.src,
+                                      indexed.act, indexed.dst, 0, definition.name,
+                                      indexed.names)
+                return Machine(_deduplicated(lts))
         ids = self.states
         names: list[str] = []
         queue: deque[tuple[int, _Body, Scope]] = deque()
@@ -701,15 +732,9 @@ class SequentialCompiler:
                         alternative(source, alt, 0, scope)
             elif isinstance(body, _Chain):
                 alternative(source, body.alternative, body.position, scope)
-        # the alphabet sorted, not in the order the search met the actions: the order of
-        # exploration must not show in the order of actions, by which strategy extraction
-        # breaks ties between equally good moves
-        actions = sorted_labels(alphabet)
-        position = np.empty(len(actions), dtype=np.int64)
-        position[[alphabet[a] for a in actions]] = np.arange(len(actions), dtype=np.int64)
-        act = position[np.array(codes, dtype=np.int64)] if codes else np.zeros(0, np.int64)
-        lts = _lts(actions, len(names), np.array(sources, dtype=np.int64), act,
-                   np.array(targets_of, dtype=np.int64), initial, definition.name, names)
+        lts = _sorted_lts(list(alphabet), len(names), np.array(sources, dtype=np.int64),
+                          np.array(codes, dtype=np.int64), np.array(targets_of, dtype=np.int64),
+                          initial, definition.name, names)
         error = ids.get(_ERROR)
         return Machine(_deduplicated(lts), error)
 
@@ -865,16 +890,18 @@ def label_order(action: str) -> tuple[tuple[int, int, str], ...]:
 
 def sorted_labels(actions: Iterable[str]) -> list[str]:
     """``sorted(actions, key=label_order)``, the key of each distinct part computed once
-    (labels share few distinct parts: ``go``, ``0``, ``1``, ...), O(n log n + total parts)."""
+    (labels share few distinct parts: ``go``, ``0``, ``1``, ...) and the keys of the parts
+    laid end to end in one flat tuple, which orders as the tuple of tuples does and compares
+    faster; O(n log n + total parts)."""
     keys: dict[str, tuple[int, int, str]] = {}
 
-    def order(action: str) -> tuple[tuple[int, int, str], ...]:
-        out: list[tuple[int, int, str]] = []
+    def order(action: str) -> tuple[int | str, ...]:
+        out: list[int | str] = []
         for part in action.split("."):
             key = keys.get(part)
             if key is None:
                 key = keys[part] = (0, int(part), "") if part.isdigit() else (1, 0, part)
-            out.append(key)
+            out.extend(key)
         return tuple(out)
 
     return sorted(actions, key=order)
