@@ -1,15 +1,20 @@
 """Reading FSP text into the syntax tree of :mod:`assured.planning.fsp.nodes`.
 
 The grammar (``fsp.lark``) is parsed with lark's LALR(1) parser and contextual lexer, in time
-linear in the length of the text. The parser's tables ship with the package (:data:`TABLES`,
-loaded with ``Lark.load``) so that a process does not spend a few tenths of a second building
-them; they are rebuilt from the grammar when the file does not match it. Comments (``//`` to
-the end of the line, ``/* ... */``) are first replaced by blanks, so lines and columns stay where
-they are. A text that does not parse raises :class:`~assured.planning.fsp.nodes.FspError` with
-the line, the column, a caret excerpt, the definition it was in and what was expected;
-constructs of LTSA or MTSA that assured does not read (``progress``, ``menu``, ``foreach``,
-priorities ``<<``, sequential composition ``;``, MTS maybe actions ``a?`` ...) are named as
-such, with what to do instead.
+linear in the length of the text. The grammar keeps an integer expression flat (its operands
+and the operators between them, two reductions per operand); the converter groups it by
+precedence (operator-precedence parsing, linear). Lark keeps no positions
+(``propagate_positions`` would double the time of a parse): every node of the AST is placed at
+the first token of its text, which the grammar keeps in the tree wherever a position is used.
+The parser's tables ship with the package (:data:`TABLES`, loaded with ``Lark.load``) so that a
+process does not spend a few tenths of a second building them; they are rebuilt from the
+grammar when the file does not match it. Comments (``//`` to the end of the line,
+``/* ... */``) are first replaced by blanks, so lines and columns stay where they are. A text
+that does not parse raises :class:`~assured.planning.fsp.nodes.FspError` with the line, the
+column, a caret excerpt, the definition it was in and what was expected; constructs of LTSA or
+MTSA that assured does not read (``progress``, ``menu``, ``foreach``, priorities ``<<``,
+sequential composition ``;``, MTS maybe actions ``a?`` ...) are named as such, with what to do
+instead.
 """
 
 from __future__ import annotations
@@ -133,9 +138,10 @@ def tables_header(grammar: str) -> dict[str, str]:
 
 
 def build_parser(grammar: str | None = None) -> Lark:
-    """The parser built from the grammar (LALR(1), contextual lexer, positions kept)."""
+    """The parser built from the grammar (LALR(1), contextual lexer; positions come from the
+    tokens, see :meth:`_Converter.at`)."""
     return Lark(grammar if grammar is not None else grammar_text(), parser="lalr",
-                lexer="contextual", propagate_positions=True)
+                lexer="contextual", propagate_positions=False)
 
 
 def write_tables(path: Path) -> None:
@@ -274,7 +280,7 @@ def _syntax_error(exc: UnexpectedInput, clean: str, text: str, source: str) -> F
         return error_at(text, message + _enclosing(clean, offset),
                         SourceLocation(source, line, column))
     token = exc.token if isinstance(exc, UnexpectedToken) else None
-    expected = sorted(exc.expected) if isinstance(exc, UnexpectedToken) else []
+    expected = _expected(exc) if isinstance(exc, UnexpectedToken) else []
     foreach = _inner_word(clean, offset, "foreach", source)
     if foreach is not None:
         return error_at(text, f"'foreach': {UNSUPPORTED_WORDS['foreach']}", foreach)
@@ -299,7 +305,9 @@ def _syntax_error(exc: UnexpectedInput, clean: str, text: str, source: str) -> F
             text, f"priority '{value}{value}' is not supported: assured does not prioritise "
                   f"actions; remove the priority set{context}", where,
         )
-    if value == ":" and "LOWER" not in expected:
+    # a prefix label a:P where none may go: after an action label (where '->' could come) or
+    # after a process inside a composition (where '||' could come, but not '*': not an operand)
+    if value == ":" and ("ARROW" in expected or ("OR" in expected and "STAR" not in expected)):
         hint = " (a prefix label a:P goes before a process inside a composition)"
         return error_at(text, f"unexpected ':'{hint}{context}", where)
     message = f"unexpected {_show_token(token)}{context}; expected {_wanted(expected)}"
@@ -334,6 +342,23 @@ def _inner_word(text: str, offset: int, word: str, source: str) -> SourceLocatio
     return SourceLocation(source, line, column)
 
 
+def _expected(exc: UnexpectedToken) -> list[str]:
+    """The terminals that could come where the parser stopped, sorted.
+
+    LALR(1) shares one state among alike contexts (the state after the operand of a constant,
+    a range bound and a parameter default is one), so the terminals of the state where an error
+    shows can include some that are wrong in this context, such as ')' after ``const N = 3``.
+    Each terminal of that state is tried on a copy of the parser (lark's
+    ``InteractiveParser.accepts``, O(terminals x reductions), only on an error) and only those
+    it takes are kept.
+    """
+    parser = exc.interactive_parser
+    if parser is None:  # pragma: no cover - lark's LALR parser always attaches one
+        return sorted(exc.expected)
+    accepts: Callable[[], set[str]] = parser.accepts
+    return sorted(accepts())
+
+
 def _show_token(token: Token) -> str:
     if token.type in ("LOWER", "UPPER"):
         return f"name '{token.value}'"
@@ -342,8 +367,25 @@ def _show_token(token: Token) -> str:
     return f"'{token.value}'"
 
 
+#: Operators that can all follow an operand, named as one word in "expected ..." lists so that
+#: the closing bracket or the keyword that could also come there is not lost among them.
+_OPERATOR_GROUPS: tuple[tuple[frozenset[str], str], ...] = (
+    (frozenset({"OR", "AND", "EQ", "NE", "LESSTHAN", "LE", "MORETHAN", "GE", "PLUS", "MINUS",
+                "STAR", "SLASH", "PERCENT"}), "an operator (such as +, *, ==, < or &&)"),
+    (frozenset({"PLUS", "MINUS", "STAR", "SLASH", "PERCENT"}),
+     "an arithmetic operator (+, -, *, / or %)"),
+)
+
+
 def _wanted(expected: Sequence[str]) -> str:
-    words = sorted({_describe_terminal(e) for e in expected})
+    """The expected terminals in plain words (operator groups first, then sorted), at most ten."""
+    names = set(expected)
+    grouped: list[str] = []
+    for members, description in _OPERATOR_GROUPS:
+        if members <= names:
+            names -= members
+            grouped.append(description)
+    words = grouped + sorted({_describe_terminal(e) for e in names})
     if not words:
         return "something else"
     if len(words) > 10:
@@ -364,11 +406,18 @@ _F_BINARY: dict[str, str] = {
 
 _F_UNARY: dict[str, str] = {"f_not": "!", "f_next": "X", "f_always": "[]", "f_eventually": "<>"}
 
-_E_BINARY: dict[str, str] = {
-    "e_or": "||", "e_and": "&&", "e_eq": "==", "e_ne": "!=", "e_lt": "<", "e_le": "<=",
-    "e_gt": ">", "e_ge": ">=", "e_add": "+", "e_sub": "-", "e_mul": "*", "e_div": "/",
-    "e_mod": "%",
+#: How tightly each binary operator of an integer expression binds (all are left associative);
+#: unary ``-``, ``+`` and ``!`` bind tighter than any of them.
+_E_PRECEDENCE: dict[str, int] = {
+    "||": 1, "&&": 2, "==": 3, "!=": 3, "<": 4, "<=": 4, ">": 4, ">=": 4,
+    "+": 5, "-": 5, "*": 6, "/": 6, "%": 6,
 }
+
+#: The rules of ``fsp.lark`` whose tree is a flat operand-operator-operand... sequence.
+_E_SEQUENCES = frozenset({"expr", "simple_expr"})
+
+#: The operands that are their inner operand, placed where it is: ``(e)`` and ``+e``.
+_E_WRAPPERS = frozenset({"e_group", "e_plus"})
 
 # ---- from the lark tree to the AST ------------------------------------------------------------
 
@@ -381,15 +430,25 @@ class _Converter:
     def __init__(self, text: str, source: str) -> None:
         self.text = text
         self.source = source
-        self.dispatch: dict[str, Callable[[Tree[Token]], object]] = {}
 
     # -- helpers --
     def at(self, node: Child) -> SourceLocation:
+        """Where the text of ``node`` starts: its first token, found down the first children.
+
+        The grammar keeps the first token of every construct whose position is used (``CONST``,
+        ``LSQB``, ``LPAR`` ... rather than quoted strings), so this is the position lark's
+        ``propagate_positions`` would give, without its cost on every reduction. O(depth).
+        """
+        while isinstance(node, Tree):
+            for child in node.children:
+                if child is not None:
+                    node = child
+                    break
+            else:
+                node = None
         if isinstance(node, Token):
             return SourceLocation(self.source, node.line or 1, node.column or 1)
-        if isinstance(node, Tree) and not node.meta.empty:
-            return SourceLocation(self.source, node.meta.line, node.meta.column)
-        return SourceLocation(self.source, 1, 1)
+        return SourceLocation(self.source, 1, 1)  # pragma: no cover - every rule has a token
 
     @staticmethod
     def trees(node: Tree[Token], data: str | None = None) -> list[Tree[Token]]:
@@ -415,19 +474,21 @@ class _Converter:
     def statement(self, tree: Tree[Token]) -> n.Statement:
         kind = str(tree.data)
         where = self.at(tree)
+        # a keyword, the name, ..., the body (an expression may be a bare token)
         if kind == "const_def":
-            name = self.tokens(tree, "UPPER")[0]
+            name = tree.children[1]
             return n.ConstDef(str(name), self.expr(tree.children[-1]), where=where)
         if kind == "range_def":
-            name = self.tokens(tree, "UPPER")[0]
+            name = tree.children[1]
             low, high = tree.children[-2], tree.children[-1]
             return n.RangeDef(str(name), self.expr(low), self.expr(high), where=where)
         if kind == "set_def":
-            name = self.tokens(tree, "UPPER")[0]
+            name = tree.children[1]
             return n.SetDef(str(name), self.set_expr(tree.children[-1]), where=where)
         if kind == "def_def":
-            name = self.tokens(tree, "UPPER")[0]
-            params = tuple(str(t) for t in self.tokens(tree, "LOWER"))
+            name = tree.children[1]
+            params = tuple(str(t) for t in tree.children[2:-1]
+                           if isinstance(t, Token) and t.type == "LOWER")
             if len(set(params)) != len(params):
                 raise self.error(f"function {name} names a parameter twice", tree)
             return n.FunctionDef(str(name), params, self.expr(tree.children[-1]), where=where)
@@ -521,16 +582,17 @@ class _Converter:
         if kind == "choice":
             return n.Choice(tuple(self.alternative(a) for a in self.trees(node, "alternative")),
                             where=where)
-        if kind == "conditional":
-            parts = [c for c in node.children if not isinstance(c, Token)]
-            otherwise = self.local_process(parts[2]) if parts[2] is not None else None
-            return n.Conditional(self.expr(parts[0]), self.local_process(parts[1]), otherwise,
-                                 where=where)
+        if kind == "conditional":  # IF expr then-process else-process-or-None
+            _, condition, then, otherwise = node.children
+            return n.Conditional(
+                self.expr(condition), self.local_process(then),
+                self.local_process(otherwise) if otherwise is not None else None, where=where,
+            )
         raise self.error(f"internal: unknown process form {kind}", node)  # pragma: no cover
 
     def alternative(self, tree: Tree[Token]) -> n.Alternative:
-        guard_node = tree.children[0]
-        guard = self.expr(guard_node.children[0]) if isinstance(guard_node, Tree) else None
+        guard_node = tree.children[0]  # WHEN expr, or None
+        guard = self.expr(guard_node.children[-1]) if isinstance(guard_node, Tree) else None
         labels = [self.label(c) for c in self.trees(tree, "label")]
         then = tree.children[-1]
         return n.Alternative(guard, tuple(labels), self.local_process(then), where=self.at(tree))
@@ -549,7 +611,7 @@ class _Converter:
         return n.RelabelForall(binds, entries, where=self.at(tree))
 
     def hiding(self, tree: Tree[Token]) -> n.Hiding:
-        return n.Hiding(self.braced_set(tree.children[0]), tree.data == "interface",
+        return n.Hiding(self.braced_set(tree.children[-1]), tree.data == "interface",
                         where=self.at(tree))
 
     def braced_set(self, node: Child) -> n.SetExpr:
@@ -601,7 +663,7 @@ class _Converter:
                 prefix = n.SharePrefix(self.set_expr(prefix_body), where=self.at(prefix_node))
         assert isinstance(atom_node, Tree)
         atom = (self.par_reference(atom_node) if atom_node.data == "par_reference"
-                else self.par_list(atom_node))
+                else self.par_list(self.trees(atom_node)[0]))  # par_group: LPAR par_list
         return n.ParUnit(
             prefix, atom,
             self.relabel(relabel_node) if isinstance(relabel_node, Tree) else None,
@@ -633,9 +695,7 @@ class _Converter:
     def fluent_def(self, tree: Tree[Token]) -> n.FluentDef:
         name = next(t for t in self.tokens(tree) if t.type in ("UPPER", "LOWER"))
         binds = tuple(self.bind(b) for b in self.trees(tree, "bind"))
-        rest = [c for c in tree.children if not isinstance(c, Token)
-                and not (isinstance(c, Tree) and c.data == "bind")]
-        initiating, terminating, initially = rest
+        initiating, terminating, initially = tree.children[-3:]
         return n.FluentDef(
             str(name), binds, self.set_expr(initiating), self.set_expr(terminating),
             self.expr(initially) if initially is not None else None, where=self.at(name),
@@ -654,6 +714,10 @@ class _Converter:
     def formula(self, node: Child) -> n.FormulaNode:
         assert isinstance(node, Tree)
         kind = str(node.data)
+        while kind == "f_group":  # LPAR formula: the formula keeps its own position
+            node = node.children[1]
+            assert isinstance(node, Tree)
+            kind = str(node.data)
         where = self.at(node)
         kids = [c for c in node.children if isinstance(c, Tree)]
         if kind in _F_BINARY:
@@ -693,8 +757,8 @@ class _Converter:
                 parts.append(n.NamePart(str(int(str(part.children[0]))), where=where))
             elif part.data == "set_part":
                 parts.append(self.set_part(part))
-            else:  # index_part
-                index = part.children[0]
+            else:  # index_part: LSQB index
+                index = part.children[1]
                 assert isinstance(index, Tree)
                 if index.data == "index_value":
                     parts.append(n.IndexValue(self.expr(index.children[0]), where=where))
@@ -705,7 +769,7 @@ class _Converter:
                     var = index.children[0]
                     bind = n.Bind(str(var), self.range_spec(index.children[1]), where=where)
                     parts.append(n.IndexBind(bind, where=where))
-        return n.Label(tuple(parts), where=self.at(tree))
+        return n.Label(tuple(parts), where=parts[0].where)  # where its first part starts
 
     def set_part(self, tree: Tree[Token]) -> n.SetPart:
         elements = tuple(self.set_expr(c) for c in tree.children if isinstance(c, Tree))
@@ -713,14 +777,14 @@ class _Converter:
 
     def set_expr(self, node: Child) -> n.SetExpr:
         assert isinstance(node, Tree)
-        where = self.at(node)
-        if node.data == "set_difference":
-            left, right = (c for c in node.children if isinstance(c, Tree))
-            return n.SetDifference(self.set_expr(left), self.set_expr(right), where=where)
+        if node.data == "set_difference":  # placed where its left operand starts
+            left_node, right_node = (c for c in node.children if isinstance(c, Tree))
+            left = self.set_expr(left_node)
+            return n.SetDifference(left, self.set_expr(right_node), where=left.where)
         if node.data == "set_name":
-            return n.SetName(str(self.tokens(node, "UPPER")[0]), where=where)
-        # set_label
-        return n.SetLabel(self.label(node.children[0]), where=where)
+            return n.SetName(str(self.tokens(node, "UPPER")[0]), where=self.at(node))
+        label = self.label(node.children[0])  # set_label
+        return n.SetLabel(label, where=label.where)
 
     def bind(self, tree: Tree[Token]) -> n.Bind:
         var = self.tokens(tree, "LOWER")[0]
@@ -735,27 +799,91 @@ class _Converter:
     # -- expressions --
 
     def expr(self, node: Child) -> n.Expr:
-        if isinstance(node, Token):  # pragma: no cover - every expression leaf has a rule
-            raise self.error(f"unexpected '{node}' in an expression", node)
-        assert isinstance(node, Tree)
-        kind = str(node.data)
-        where = self.at(node)
-        kids = [c for c in node.children if isinstance(c, Tree)]
-        if kind in _E_BINARY:
-            return n.BinOp(_E_BINARY[kind], self.expr(kids[0]), self.expr(kids[1]),
-                           where=where)
+        """The expression of a parse node: a bare NUMBER, LOWER or UPPER token, an operand rule
+        (call, group, unary) or a flat ``operand (operator operand)*`` sequence.
+
+        A sequence is grouped into left-associative :class:`n.BinOp` trees by operator-
+        precedence parsing (Dijkstra's shunting yard, binary left-associative operators only;
+        precedence :data:`_E_PRECEDENCE`): one pass with a stack of operands and one of pending
+        operators, O(number of operands). A BinOp is placed where the text of its left operand
+        starts (its parentheses and a unary plus included): the first token of its own text.
+
+        Recursion costs one Python frame per level of parentheses, as when the grammar built
+        the tree, and none along a chain of operators; so a chain that makes a tree deeper than
+        :data:`_MAX_CHAIN_DEPTH` is refused with an :class:`FspError`, as the recursion limit
+        refused it then (the later stages walk expressions recursively).
+        """
+        if isinstance(node, Token):
+            return self.leaf(node)
+        while isinstance(node, Tree) and node.data in _E_WRAPPERS:  # (e) and +e are e
+            node = node.children[1]
+        if not isinstance(node, Tree):
+            return self.leaf(node)
+        kind = node.data
+        children = node.children
+        if kind in _E_SEQUENCES:
+            values: list[n.Expr] = []  # the operand stack, with where each starts, its depth
+            starts: list[SourceLocation] = []
+            depths: list[int] = []
+            pending: list[tuple[int, str]] = []  # precedence, operator
+            for index in range(0, len(children), 2):
+                if index:
+                    operator = str(children[index - 1])
+                    precedence = _E_PRECEDENCE[operator]
+                    while pending and pending[-1][0] >= precedence:
+                        self._combine(values, starts, depths, pending.pop()[1])
+                    pending.append((precedence, operator))
+                operand = children[index]
+                if isinstance(operand, Token):
+                    value = self.leaf(operand)
+                    starts.append(value.where)
+                else:
+                    value = self.expr(operand)
+                    # an operand starts where its node is placed, but for (e) and +e
+                    starts.append(self.at(operand) if operand.data in _E_WRAPPERS
+                                  else value.where)
+                values.append(value)
+                depths.append(1)
+            while pending:
+                self._combine(values, starts, depths, pending.pop()[1])
+            return values[0]
         if kind == "e_neg":
-            return n.Unary("-", self.expr(kids[0]), where=where)
+            return n.Unary("-", self.expr(children[1]), where=self.at(children[0]))
         if kind == "e_not":
-            return n.Unary("!", self.expr(kids[0]), where=where)
-        if kind == "e_number":
-            return n.Num(int(str(node.children[0])), where=where)
-        if kind == "e_variable":
-            return n.Var(str(node.children[0]), where=where)
-        if kind == "e_name":
-            return n.Name(str(node.children[0]), where=where)
+            return n.Unary("!", self.expr(children[1]), where=self.at(children[0]))
         if kind == "e_call":
-            name = self.tokens(node, "UPPER")[0]
-            args = tuple(self.expr(c) for c in node.children[1:] if c is not None)
-            return n.Call(str(name), args, where=where)
+            args = tuple(self.expr(c) for c in children[1:] if c is not None)
+            return n.Call(str(children[0]), args, where=self.at(children[0]))
         raise self.error(f"internal: unknown expression form {kind}", node)  # pragma: no cover
+
+    def leaf(self, token: Child) -> n.Expr:
+        """A bare NUMBER, LOWER or UPPER token as a number, a variable or a name."""
+        assert isinstance(token, Token)
+        where = SourceLocation(self.source, token.line or 1, token.column or 1)
+        kind = token.type
+        if kind == "NUMBER":
+            return n.Num(int(token), where=where)
+        if kind == "LOWER":
+            return n.Var(str(token), where=where)
+        if kind == "UPPER":
+            return n.Name(str(token), where=where)
+        raise self.error(f"unexpected '{token}' in an expression", token)  # pragma: no cover
+
+    def _combine(self, values: list[n.Expr], starts: list[SourceLocation], depths: list[int],
+                 operator: str) -> None:
+        """Replace the last two operands by ``left operator right``, placed where left starts."""
+        right = values.pop()
+        starts.pop()
+        depth = max(depths.pop(), depths[-1]) + 1
+        if depth > _MAX_CHAIN_DEPTH:
+            raise error_at(
+                self.text, f"the expression chains more than {_MAX_CHAIN_DEPTH} operators, too "
+                "deep to be read; split it (with a def, or a constant per part)", starts[-1],
+            )
+        values[-1] = n.BinOp(operator, values[-1], right, where=starts[-1])
+        depths[-1] = depth
+
+
+#: The deepest tree an operator chain may make: what the recursion limit let the converter
+#: build when the grammar nested one rule per operator (about a thousand levels).
+_MAX_CHAIN_DEPTH = 900
