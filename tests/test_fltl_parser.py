@@ -6,7 +6,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from assured import config
 from assured.errors import FormulaSyntaxError, SourceLocation
+from assured.planning.check import check_controller
 from assured.planning.fltl import KEYWORDS, parse_fluent, parse_formula
 from assured.planning.formula import (
     FALSE,
@@ -28,6 +30,8 @@ from assured.planning.formula import (
     WeakUntil,
     subformulas,
 )
+from assured.planning.mission import parse_mission
+from assured.planning.synthesis import synthesize
 
 a, b, c, d, e = (Atom(name) for name in "abcde")
 
@@ -132,16 +136,34 @@ def test_offsets_apply_to_errors_and_the_excerpt_shows_the_formula() -> None:
     assert error.excerpt == "    a && \n        ^"
 
 
-def test_deep_nesting_does_not_overflow_the_stack() -> None:
-    formula = parse_formula("!" * 5000 + "a")
+def test_deep_nesting_is_refused_with_the_limit_not_a_stack_overflow() -> None:
+    limit = config.MAX_FORMULA_DEPTH
+    formula = parse_formula("!" * limit + "a")
     depth = 0
     while isinstance(formula, Not):
         formula, depth = formula.operand, depth + 1
-    assert (depth, formula) == (5000, a)
-    nested = parse_formula("(" * 3000 + "a" + ")" * 3000)
-    assert nested == a
-    chain = parse_formula(" -> ".join(["a"] * 3000))
-    assert isinstance(chain, Implies)
+    assert (depth, formula) == (limit, a)
+    assert parse_formula("(" * 3000 + "a" + ")" * 3000) == a  # parentheses nest nothing
+    assert isinstance(parse_formula(" -> ".join(["a"] * (limit + 1))), Implies)
+    for text in ("!" * 5000 + "a", " -> ".join(["a"] * 3000), " || ".join(["a"] * (limit + 2))):
+        with pytest.raises(FormulaSyntaxError, match=f"more than the limit of {limit}"):
+            parse_formula(text)
+
+
+def test_a_formula_at_the_depth_limit_goes_through_synthesis() -> None:
+    """The limit keeps the recursive walks of the planning layer (classification, regions,
+    monitors, the checker) inside Python's stack, even under pytest's own frames."""
+    limit = config.MAX_FORMULA_DEPTH
+    choice = " || ".join(f"at.0.{k % 3}" for k in range(limit - 1))  # limit - 2 deep
+    avoided = " || ".join(f"at.1.{k % 2 * 2}" for k in range(limit - 1))
+    mission = parse_mission(
+        "workspace: {rows: 2, cols: 3, start: [1, 1]}\ncapabilities: [motion]\n"
+        f"formulas:\n  goals: ['[]<> ({choice})']\n  safety: ['[] !({avoided})']\n",
+        "deep.yaml",
+    )
+    result = synthesize(mission.problem)
+    assert result.realizable and result.controller is not None
+    assert check_controller(mission.problem, result.controller).ok
 
 
 # ---- errors ---------------------------------------------------------------------------------

@@ -574,3 +574,23 @@ def test_environment_arrays_are_consistent_for_every_spec() -> None:
         if env.num_transitions:
             assert int(np.max(env.src)) < env.num_states
             assert int(np.max(env.dst)) < env.num_states
+
+
+def test_long_chains_are_evaluated_and_deep_nesting_is_refused_cleanly() -> None:
+    """Chains of + - && || (an obstacle list as one guard) evaluate without recursion; a chain
+    of other operators nested too deeply, and a formula over the depth limit, are errors that
+    name the place, never a RecursionError."""
+    terms = 850
+    sums = parse_fsp("const N = " + " + ".join(["1"] * terms) + " - 2\nP = (a[N] -> P).\n")
+    assert sums.lts("P").actions == (f"a.{terms - 2}",)
+    guard = " || ".join(f"c == {k}" for k in range(0, 2 * terms, 2))
+    model = parse_fsp(f"def Blocked(c) = {guard}\nP = Q[0],\n"
+                      "Q[i:0..3] = (when (!Blocked(i + 1)) a[i] -> Q[(i + 1) % 4]"
+                      " | when (Blocked(i + 1)) b[i] -> Q[(i + 2) % 4]).\n")
+    assert model.lts("P").actions == ("a.0", "b.1", "b.3")  # Q[0] -> Q[1] -> Q[3] -> Q[1]
+    with pytest.raises(FspError, match=r"1:11: this expression is nested too deeply"):
+        parse_fsp("const N = " + " * ".join(["1"] * terms) + "\nP = (a[N] -> P).\n")
+    actions = " | ".join(f"a{k} -> P" for k in range(terms))
+    with pytest.raises(FspError, match=r"assert G: the formula nests its operators 849 deep"):
+        parse_fsp(f"P = ({actions}).\nassert G = " + " && ".join(
+            f"a{k}" for k in range(terms)) + "\n")

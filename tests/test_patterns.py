@@ -45,6 +45,8 @@ from assured.planning.formula import (
     Or,
     Until,
     atoms,
+    depth,
+    subformulas,
 )
 from assured.planning.game import Game, build_game
 from assured.planning.gr1 import solve
@@ -1029,3 +1031,15 @@ def test_the_example_in_the_mission_module_docstring_is_a_realizable_mission() -
     text = textwrap.dedent(doc[doc.index("    name: Patrol"):doc.index("Every pattern of the")])
     text = "\n".join(line.split("  #")[0].rstrip() for line in text.splitlines())
     assert synthesize_and_check(parse_mission(text, "doc.yaml")).realizable
+
+
+def test_a_region_of_a_thousand_cells_nests_as_a_balanced_choice() -> None:
+    """A region's arrival event is ``at.c1 || at.c2 || ...``: built as a balanced tree it nests
+    ten deep for 1,024 cells (left to right it nested 1,023 deep, past Python's stack in the
+    recursive walks of the planning layer); three cells or fewer keep the left-to-right tree."""
+    region = P.Region("zone", tuple((r, c) for r in range(32) for c in range(32)))
+    arrival = P._Builder(None).arrival(region)
+    assert depth(arrival) == 10
+    assert {a.name for a in subformulas(arrival) if isinstance(a, Atom)} == region.arrivals
+    small = P._Builder(None).arrival(P.Region("dock", ((0, 0), (0, 1), (0, 2))))
+    assert small == Or(Or(Atom("at.0.0"), Atom("at.0.1")), Atom("at.0.2"))

@@ -238,10 +238,16 @@ def test_an_empty_loop_is_an_input_error() -> None:
 
 
 def test_deep_formulas_do_not_overflow_the_stack() -> None:
-    formula = parse_formula("!" * 4001 + "a")
+    """The evaluators walk formulas without recursion (the parser refuses formulas nested
+    deeper than config.MAX_FORMULA_DEPTH, so these are built directly)."""
+    formula: Formula = Atom("a")
+    for _ in range(4001):
+        formula = Not(formula)
     assert not evaluate_lasso(formula, ["a"], ["e"], NO_FLUENTS)
     assert evaluate_prefix(formula, ["a"], NO_FLUENTS) is Verdict.VIOLATED
-    nested = parse_formula("X(" * 1500 + "a" + ")" * 1500)
+    nested: Formula = Atom("a")
+    for _ in range(1500):
+        nested = Next(nested)
     assert evaluate_lasso(nested, ["e"], ["a"], NO_FLUENTS)
 
 

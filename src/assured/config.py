@@ -23,6 +23,10 @@ MISSION_MAX_MINUTES: Final = 30
 #: Largest game the product construction builds before giving up with a clear error.
 MAX_GAME_STATES: Final = 20_000_000
 
+#: Deepest nesting of operators a parsed formula may have (``a || b || c`` nests 2 deep): the
+#: planning layer walks formulas recursively, and this keeps it far from Python's recursion limit.
+MAX_FORMULA_DEPTH: Final = 200
+
 # -- Perception (ceiling camera, colour-tag detector) -------------------------------------------
 #: (width, height) of the ceiling camera's frames in pixels.
 CAMERA_IMAGE_SIZE_PX: Final = (640, 480)

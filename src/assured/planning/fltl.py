@@ -27,6 +27,7 @@ from importlib import resources
 from lark import Lark, Token, Tree
 from lark.exceptions import LarkError, UnexpectedCharacters, UnexpectedToken
 
+from assured import config
 from assured.errors import FormulaSyntaxError, InputError, SourceLocation, caret_excerpt
 from assured.planning.formula import (
     Always,
@@ -43,6 +44,7 @@ from assured.planning.formula import (
     Or,
     Until,
     WeakUntil,
+    depth,
 )
 from assured.planning.labels import normalise_label
 
@@ -185,7 +187,15 @@ def parse_formula(
         raise _formula_token_error(where, tokens, exc) from None
     except LarkError as exc:  # any other parser failure still becomes a syntax error
         raise where.error(f"cannot read the formula ({exc})", 1, 1) from None
-    return _to_formula(where, tree)
+    formula = _to_formula(where, tree)
+    nesting = depth(formula)
+    if nesting > config.MAX_FORMULA_DEPTH:
+        raise where.error(
+            f"the formula nests its operators {nesting} deep, more than the limit of "
+            f"{config.MAX_FORMULA_DEPTH}: split it into several formulas, or name a long "
+            "choice of actions with a fluent (F = <{a, b, ...}, {...}>)", 1, 1,
+        )
+    return formula
 
 
 def _tokens(where: _Text, start: str) -> list[Token]:

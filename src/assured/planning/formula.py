@@ -141,6 +141,18 @@ def _wrap(formula: Formula) -> str:
     return f"({text})" if isinstance(formula, Binary) else text
 
 
+def depth(formula: Formula) -> int:
+    """How deep operators nest in ``formula`` (an atom or a constant: 0), without recursion,
+    O(size of the formula)."""
+    deepest = 0
+    pending: list[tuple[Formula, int]] = [(formula, 0)]
+    while pending:
+        node, level = pending.pop()
+        deepest = max(deepest, level)
+        pending.extend((child, level + 1) for child in node.children())
+    return deepest
+
+
 def atoms(formula: Formula) -> set[str]:
     """Names of every atom in ``formula``."""
     if isinstance(formula, Atom):

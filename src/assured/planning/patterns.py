@@ -211,6 +211,16 @@ class _Builder:
             result = Or(result, part, where=self.w)
         return result
 
+    def balanced_any(self, parts: Sequence[Formula]) -> Formula:
+        """``p1 || p2 || ...`` as a balanced tree, the first half on the left (three parts or
+        fewer: the tree of :meth:`any`), so that a region of a thousand cells nests ten deep
+        rather than a thousand: the planning layer walks formulas recursively."""
+        if len(parts) <= 3:
+            return self.any(parts)
+        middle = (len(parts) + 1) // 2
+        return Or(self.balanced_any(parts[:middle]), self.balanced_any(parts[middle:]),
+                  where=self.w)
+
     def no(self, f: Formula) -> Formula:
         return Not(f, where=self.w)
 
@@ -241,7 +251,7 @@ class _Builder:
     def arrival(self, location: Location) -> Formula:
         """The arrival event of ``location`` as a formula (``at.r.c``, or their disjunction)."""
         if isinstance(location, Region):
-            return self.any([self.atom(arrive_label(*c)) for c in location.cells])
+            return self.balanced_any([self.atom(arrive_label(*c)) for c in location.cells])
         _check_cell(location)
         return self.atom(arrive_label(*location))
 

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 from functools import cached_property
 
+from assured import config
 from assured.errors import SourceLocation
 from assured.planning.formula import (
     FALSE,
@@ -32,6 +33,7 @@ from assured.planning.formula import (
     Or,
     Until,
     WeakUntil,
+    depth,
 )
 from assured.planning.fsp import nodes as n
 from assured.planning.fsp.evaluate import Context, Scope, suggest
@@ -99,9 +101,17 @@ class FormulaBuilder:
         scope = ctx.arguments("assertion", name, definition.params, args, where)
         self._busy.add(key)
         try:
-            return self.build(definition.formula, scope)
+            formula = self.build(definition.formula, scope)
         finally:
             self._busy.discard(key)
+        nesting = depth(formula)
+        if nesting > config.MAX_FORMULA_DEPTH:
+            raise ctx.error(
+                f"{definition.kind} {name}: the formula nests its operators {nesting} deep, "
+                f"more than the limit of {config.MAX_FORMULA_DEPTH}; split it into several "
+                "assertions, or name a long choice of actions with a fluent", definition.where,
+            )
+        return formula
 
     def build(self, node: n.FormulaNode, scope: Scope) -> Formula:
         """The formula of ``node`` with every index evaluated in ``scope``."""
