@@ -97,14 +97,18 @@ class _Unsupported(Exception):
 
 
 def _has_variables(expr: n.Expr) -> bool:
-    if isinstance(expr, n.Var):
-        return True
-    if isinstance(expr, n.Unary):
-        return _has_variables(expr.operand)
-    if isinstance(expr, n.BinOp):
-        return _has_variables(expr.left) or _has_variables(expr.right)
-    if isinstance(expr, n.Call):
-        return any(_has_variables(a) for a in expr.args)
+    """Whether ``expr`` reads an index variable (walked without recursion)."""
+    pending: list[n.Expr] = [expr]
+    while pending:
+        node = pending.pop()
+        if isinstance(node, n.Var):
+            return True
+        if isinstance(node, n.Unary):
+            pending.append(node.operand)
+        elif isinstance(node, n.BinOp):
+            pending += [node.left, node.right]
+        elif isinstance(node, n.Call):
+            pending += node.args
     return False
 
 
@@ -115,7 +119,8 @@ def compile_indexed(ctx: Context, definition: n.ProcessDef, base: Scope,
     indexed local processes with constant ranges (see the module)."""
     try:
         return _Compiler(ctx, definition, base, locals_, max_states).run()
-    except (_Unsupported, FspError, ArithmeticError, LookupError, ValueError, TypeError):
+    except (_Unsupported, FspError, ArithmeticError, LookupError, ValueError, TypeError,
+            RecursionError):  # the exploration state by state reports what is wrong, if anything
         return None
 
 
