@@ -1043,3 +1043,19 @@ def test_a_region_of_a_thousand_cells_nests_as_a_balanced_choice() -> None:
     assert {a.name for a in subformulas(arrival) if isinstance(a, Atom)} == region.arrivals
     small = P._Builder(None).arrival(P.Region("dock", ((0, 0), (0, 1), (0, 2))))
     assert small == Or(Or(Atom("at.0.0"), Atom("at.0.1")), Atom("at.0.2"))
+
+
+def test_a_mission_over_a_thousand_cell_region_synthesises_and_checks() -> None:
+    """Reactions to a 1,024-cell region: each arrival is its own action class of the monitors,
+    and progression shares the work of the subformulas an arrival does not occur in."""
+    cells = [[r, c] for r in range(32) for c in range(32)]
+    mission = parse_mission(
+        "workspace: {rows: 33, cols: 33, start: [32, 32]}\ncapabilities: [motion, alert]\n"
+        f"regions:\n  zone: {cells}\n"
+        "mission:\n  - patrol: [[0, 0], [20, 20]]\n"
+        "  - delayed_reaction: {if: zone, then: alert.on}\n"
+        "  - instantaneous_reaction: {if: zone, then: Alert}\n", "zone.yaml",
+    )
+    result = synthesize(mission.problem)
+    assert result.realizable and result.controller is not None
+    assert check_controller(mission.problem, result.controller).ok

@@ -43,7 +43,9 @@ Complexity: the classes take O(|α| |F|) for |F| fluents read. With T terms (at 
 number of sub-formulas) the monitor has at most 2^|F| x (antichains over T) states before
 minimisation, doubly exponential in the formula in the worst case (the known bound for LTL
 safety monitors) and a handful of states for the mission patterns; each of its n states costs
-O(|C| P) to expand, P the cost of progressing an obligation (memoised per term and class). The
+O(|C| P) to expand, P the cost of progressing an obligation (memoised per term, fluent values
+and action atom, an atom that does not occur under the term counting as none: the classes of a
+region's n arrivals then cost O(n) once plus O(depth) each rather than O(n) each). The
 fixpoint is O(n |C|), refinement O(n^2 |C|) worst case (O(n |C| log n) per round with numpy).
 """
 
@@ -188,6 +190,10 @@ class _Progression:
         self.action_index = {name: i for i, name in enumerate(actions)}
         self.nodes: list[Formula] = []
         self.kids: list[tuple[int, ...]] = []
+        #: the action atoms under each node: progressing a node by an action atom it does not
+        #: contain is progressing it by "no atom", so one memo entry serves all those atoms
+        #: (a region's choice of a thousand arrivals costs O(n log n) per state, not O(n^2))
+        self.atoms_under: list[frozenset[int]] = []
         self.ids: dict[Formula, int] = {}
         self.root = self._intern(root)
         self.memo: dict[tuple[int, tuple[bool, ...], int], Dnf] = {}
@@ -199,9 +205,14 @@ class _Progression:
         kids = tuple(self._intern(c) for c in formula.children()) if not isinstance(
             formula, Not
         ) else ()
+        under: frozenset[int] = frozenset().union(*(self.atoms_under[k] for k in kids))
+        literal = formula.operand if isinstance(formula, Not) else formula
+        if isinstance(literal, Atom) and literal.name in self.action_index:
+            under = frozenset({self.action_index[literal.name]})
         self.ids[formula] = len(self.nodes)
         self.nodes.append(formula)
         self.kids.append(kids)
+        self.atoms_under.append(under)
         return self.ids[formula]
 
     def pending(self, k: int) -> Dnf:
@@ -228,6 +239,8 @@ class _Progression:
 
     def progress_node(self, k: int, valuation: tuple[bool, ...], atom: int) -> Dnf:
         """What must hold from the next position on for node k to hold at the current one."""
+        if atom not in self.atoms_under[k]:
+            atom = -1
         key = (k, valuation, atom)
         found = self.memo.get(key)
         if found is not None:
@@ -442,31 +455,75 @@ def minimise(
 # -- liveness parts: co-safety formulas and responses (mission patterns, wider fragment) --------
 
 
-def _holds(
-    formula: Formula, fluent_index: Mapping[str, int], action_index: Mapping[str, int],
-    valuation: tuple[bool, ...], atom: int,
-) -> bool:
-    """Value of a state formula just after an action of atom id ``atom`` (-1: no atom of the
-    formula), with the fluents it reads at ``valuation``. Linear in the formula."""
-    if isinstance(formula, Const):
-        return formula.value
-    if isinstance(formula, Atom):
-        if formula.name in fluent_index:
-            return valuation[fluent_index[formula.name]]
-        return atom == action_index[formula.name]
-    if isinstance(formula, Not):
-        return not _holds(formula.operand, fluent_index, action_index, valuation, atom)
-    if isinstance(formula, And | Or | Implies | Iff):
-        left = _holds(formula.left, fluent_index, action_index, valuation, atom)
-        right = _holds(formula.right, fluent_index, action_index, valuation, atom)
-        if isinstance(formula, And):
-            return left and right
-        if isinstance(formula, Or):
-            return left or right
-        if isinstance(formula, Implies):
-            return (not left) or right
-        return left == right
-    raise not_safety_error(formula)  # pragma: no cover - callers pass state formulas only
+class _StateFormula:
+    """A state formula (a boolean combination of fluents and action atoms) evaluated just after
+    an action, memoised per (node, fluent values, action atom). An atom that does not occur
+    under a node evaluates it as "no atom of the formula" does, so one memo entry serves every
+    such atom: over the classes of a region's thousand arrivals the evaluations cost O(n) once
+    plus O(depth) per class, not O(n) per class."""
+
+    def __init__(self, formula: Formula, fluent_index: Mapping[str, int],
+                 action_index: Mapping[str, int]) -> None:
+        self.fluent_index = fluent_index
+        self.action_index = action_index
+        self.nodes: list[Formula] = []
+        self.kids: list[tuple[int, ...]] = []
+        self.atoms_under: list[frozenset[int]] = []
+        self.ids: dict[Formula, int] = {}
+        self.root = self._intern(formula)
+        self.memo: dict[tuple[int, tuple[bool, ...], int], bool] = {}
+
+    def _intern(self, formula: Formula) -> int:
+        found = self.ids.get(formula)
+        if found is not None:
+            return found
+        kids = tuple(self._intern(c) for c in formula.children())
+        under: frozenset[int] = frozenset().union(*(self.atoms_under[k] for k in kids))
+        if isinstance(formula, Atom) and formula.name not in self.fluent_index:
+            under = frozenset({self.action_index[formula.name]})
+        self.ids[formula] = len(self.nodes)
+        self.nodes.append(formula)
+        self.kids.append(kids)
+        self.atoms_under.append(under)
+        return self.ids[formula]
+
+    def holds(self, valuation: tuple[bool, ...], atom: int) -> bool:
+        """Whether the formula holds just after an action of atom id ``atom`` (-1: none of the
+        formula's), with the fluents it reads at ``valuation``."""
+        return self._node(self.root, valuation, atom)
+
+    def _node(self, k: int, valuation: tuple[bool, ...], atom: int) -> bool:
+        if atom not in self.atoms_under[k]:
+            atom = -1
+        key = (k, valuation, atom)
+        found = self.memo.get(key)
+        if found is not None:
+            return found
+        formula = self.nodes[k]
+        kids = self.kids[k]
+        if isinstance(formula, Const):
+            result = formula.value
+        elif isinstance(formula, Atom):
+            index = self.fluent_index.get(formula.name)
+            result = (valuation[index] if index is not None
+                      else atom == self.action_index[formula.name])
+        elif isinstance(formula, Not):
+            result = not self._node(kids[0], valuation, atom)
+        elif isinstance(formula, And | Or | Implies | Iff):
+            left = self._node(kids[0], valuation, atom)
+            right = self._node(kids[1], valuation, atom)
+            if isinstance(formula, And):
+                result = left and right
+            elif isinstance(formula, Or):
+                result = left or right
+            elif isinstance(formula, Implies):
+                result = (not left) or right
+            else:
+                result = left == right
+        else:  # pragma: no cover - callers pass state formulas only
+            raise not_safety_error(formula)
+        self.memo[key] = result
+        return result
 
 
 def _finish(
@@ -575,12 +632,14 @@ def compile_response(
     fluent_index = {n: i for i, n in enumerate(used)}
     action_index = {n: i for i, n in enumerate(actions)}
     start = (tuple(f.initial for f in used_fluents), False)
+    asks = _StateFormula(trigger, fluent_index, action_index)
+    answers = _StateFormula(response, fluent_index, action_index)
 
     def step(state: tuple[tuple[bool, ...], bool], cls: Any) -> tuple[tuple[bool, ...], bool]:
         valuation, pending = state
         after = cls.apply(valuation)
-        asked = _holds(trigger, fluent_index, action_index, after, cls.atom)
-        answered = _holds(response, fluent_index, action_index, after, cls.atom)
+        asked = asks.holds(after, cls.atom)
+        answered = answers.holds(after, cls.atom)
         return (after, (pending or asked) and not answered)
 
     rows, order = explore(start, kinds, step, max_states=MAX_MONITOR_STATES,
