@@ -4,6 +4,8 @@ and the safety reactions to injected faults."""
 from __future__ import annotations
 
 import json
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -61,6 +63,23 @@ def _stopped_safely(tmp_path: Path, faults: Faults, status: str, words: str) -> 
 
 def test_unexpected_event_stops_the_robot(tmp_path: Path) -> None:
     _stopped_safely(tmp_path, Faults(unexpected_event=(10.0, "at.3.4")), "violated", "at.3.4")
+
+
+def test_a_violation_is_reported_once_not_also_on_stderr(tmp_path: Path) -> None:
+    """The library logs the violation; with no logging configured (a fresh interpreter, not
+    pytest's capture) nothing reaches stderr, since the caller reports it."""
+    script = (
+        "from pathlib import Path\n"
+        "from assured.sim.runner import Faults, SimConfig, simulate\n"
+        f"run = simulate(Path({str(PAPER / 'mission3.yaml')!r}), output=Path({str(tmp_path)!r}),"
+        " faults=Faults(unexpected_event=(10.0, 'at.3.4')), sim=SimConfig(max_seconds=30.0))\n"
+        "print(run.report.status)\n"
+    )
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                          timeout=120, check=False)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == "violated"
+    assert "violation" not in done.stderr
 
 
 def test_lost_pose_stops_the_robot(tmp_path: Path) -> None:

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import gc
 import json
+import logging
 import sys
 import time
 from collections.abc import Callable, Iterator
@@ -487,6 +488,9 @@ def step_log(
 
 def main() -> None:
     """Entry point of the ``assured`` script."""
+    # errors of the layers (a hybrid module that raised, with its traceback) go to stderr;
+    # warnings such as an assumption violation are in the command's own report already
+    logging.basicConfig(level=logging.ERROR, format="%(name)s: %(levelname)s: %(message)s")
     try:
         app()
     except KeyboardInterrupt:
