@@ -21,6 +21,7 @@ import dataclasses
 import os
 from pathlib import Path
 
+import numpy as np
 import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
@@ -30,6 +31,7 @@ from assured.planning.bisim import bisimilar
 from assured.planning.check import check_controller
 from assured.planning.environment import robot_environment
 from assured.planning.fsp import FspError, parse_fsp
+from assured.planning.fsp.evaluate import WARM_UP_CALLS
 from assured.planning.fsp.export import mission_to_fsp
 from assured.planning.fsp.syntax import (
     TABLES,
@@ -354,6 +356,34 @@ def test_generated_expressions_agree_with_an_independent_evaluator(
         return
     model = parse_fsp(source)
     assert model.context.const("K", model.program.where) == expected
+    # the body evaluated again and again: by the closures first, then by the generated function
+    body = model.context.functions["F"].body
+    for _ in range(WARM_UP_CALLS + 2):
+        assert model.context.value(body, {"x": x, "y": y}) == expected
+
+
+@settings(max_examples=150, deadline=None)
+@given(expressions())
+def test_vectorised_expressions_agree_with_an_independent_evaluator(
+    expression: tuple[str, object]
+) -> None:
+    """One numpy evaluation over a grid of values of x and y equals the independent meaning at
+    every point, or raises (a zero divisor somewhere, even where a short circuit would skip
+    it), and the exact evaluation takes over."""
+    text, tree = expression
+    model = parse_fsp(f"const N = 5\ndef Twice(v) = v * 2\ndef F(x, y) = {text}\nP = STOP.\n")
+    ctx = model.context
+    vector = ctx.vector_text(ctx.functions["F"].body)
+    assert vector is not None
+    function = ctx.vector_generate(f"lambda s: {vector}")
+    assert function is not None
+    xs, ys = (a.ravel() for a in np.meshgrid(np.arange(-6, 7), np.arange(-6, 7)))
+    try:
+        values = np.broadcast_to(np.asarray(function({"x": xs, "y": ys})), xs.shape)
+    except ArithmeticError:
+        return
+    for x, y, value in zip(xs.tolist(), ys.tolist(), values.tolist(), strict=True):
+        assert value == meaning(tree, x, y), (x, y)
 
 
 def test_recursive_functions_are_left_to_the_closures() -> None:
