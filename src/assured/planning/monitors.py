@@ -179,34 +179,30 @@ class _Class:
         return tuple(v if e < 0 else bool(e) for v, e in zip(valuation, self.effects, strict=True))
 
 
-class _Progression:
-    """Sub-formulas of an NNF safety formula as integer nodes, and memoised progression.
+class _Nodes:
+    """The sub-formulas of a formula as integer nodes (children first, shared ones once), each
+    with the action atoms that occur under it. Evaluating or progressing a node just after an
+    action whose atom does not occur under it is the same as after no atom of the formula, so
+    memo entries keyed by :meth:`relevant` serve all those atoms: over the classes of a region's
+    n arrivals the work is O(n) once plus O(depth) per class, not O(n) per class. With
+    ``literals``, a ``Not`` node is a leaf (a literal of a formula in negation normal form)."""
 
-    Term ``2k`` is "node k holds at the next position", term ``2k + 1`` is ``N`` node k.
-    """
-
-    def __init__(self, root: Formula, fluents: tuple[str, ...], actions: tuple[str, ...]) -> None:
-        self.fluent_index = {name: i for i, name in enumerate(fluents)}
-        self.action_index = {name: i for i, name in enumerate(actions)}
+    def __init__(self, action_index: Mapping[str, int], *, literals: bool) -> None:
+        self.action_index = action_index
+        self.literals = literals
         self.nodes: list[Formula] = []
         self.kids: list[tuple[int, ...]] = []
-        #: the action atoms under each node: progressing a node by an action atom it does not
-        #: contain is progressing it by "no atom", so one memo entry serves all those atoms
-        #: (a region's choice of a thousand arrivals costs O(n log n) per state, not O(n^2))
         self.atoms_under: list[frozenset[int]] = []
         self.ids: dict[Formula, int] = {}
-        self.root = self._intern(root)
-        self.memo: dict[tuple[int, tuple[bool, ...], int], Dnf] = {}
 
-    def _intern(self, formula: Formula) -> int:
+    def intern(self, formula: Formula) -> int:
         found = self.ids.get(formula)
         if found is not None:
             return found
-        kids = tuple(self._intern(c) for c in formula.children()) if not isinstance(
-            formula, Not
-        ) else ()
+        leaf = self.literals and isinstance(formula, Not)
+        kids = () if leaf else tuple(self.intern(c) for c in formula.children())
         under: frozenset[int] = frozenset().union(*(self.atoms_under[k] for k in kids))
-        literal = formula.operand if isinstance(formula, Not) else formula
+        literal = formula.operand if leaf and isinstance(formula, Not) else formula
         if isinstance(literal, Atom) and literal.name in self.action_index:
             under = frozenset({self.action_index[literal.name]})
         self.ids[formula] = len(self.nodes)
@@ -214,6 +210,23 @@ class _Progression:
         self.kids.append(kids)
         self.atoms_under.append(under)
         return self.ids[formula]
+
+    def relevant(self, k: int, atom: int) -> int:
+        """``atom`` if it occurs under node k, else -1 (no atom of the formula)."""
+        return atom if atom in self.atoms_under[k] else -1
+
+
+class _Progression(_Nodes):
+    """Sub-formulas of an NNF safety formula as integer nodes, and memoised progression.
+
+    Term ``2k`` is "node k holds at the next position", term ``2k + 1`` is ``N`` node k.
+    """
+
+    def __init__(self, root: Formula, fluents: tuple[str, ...], actions: tuple[str, ...]) -> None:
+        super().__init__({name: i for i, name in enumerate(actions)}, literals=True)
+        self.fluent_index = {name: i for i, name in enumerate(fluents)}
+        self.root = self.intern(root)
+        self.memo: dict[tuple[int, tuple[bool, ...], int], Dnf] = {}
 
     def pending(self, k: int) -> Dnf:
         """Node k must hold at the next position, as an obligation (the initial obligation)."""
@@ -239,8 +252,7 @@ class _Progression:
 
     def progress_node(self, k: int, valuation: tuple[bool, ...], atom: int) -> Dnf:
         """What must hold from the next position on for node k to hold at the current one."""
-        if atom not in self.atoms_under[k]:
-            atom = -1
+        atom = self.relevant(k, atom)
         key = (k, valuation, atom)
         found = self.memo.get(key)
         if found is not None:
@@ -455,37 +467,16 @@ def minimise(
 # -- liveness parts: co-safety formulas and responses (mission patterns, wider fragment) --------
 
 
-class _StateFormula:
+class _StateFormula(_Nodes):
     """A state formula (a boolean combination of fluents and action atoms) evaluated just after
-    an action, memoised per (node, fluent values, action atom). An atom that does not occur
-    under a node evaluates it as "no atom of the formula" does, so one memo entry serves every
-    such atom: over the classes of a region's thousand arrivals the evaluations cost O(n) once
-    plus O(depth) per class, not O(n) per class."""
+    an action, memoised per (node, fluent values, relevant action atom, see :class:`_Nodes`)."""
 
     def __init__(self, formula: Formula, fluent_index: Mapping[str, int],
                  action_index: Mapping[str, int]) -> None:
+        super().__init__(action_index, literals=False)
         self.fluent_index = fluent_index
-        self.action_index = action_index
-        self.nodes: list[Formula] = []
-        self.kids: list[tuple[int, ...]] = []
-        self.atoms_under: list[frozenset[int]] = []
-        self.ids: dict[Formula, int] = {}
-        self.root = self._intern(formula)
+        self.root = self.intern(formula)
         self.memo: dict[tuple[int, tuple[bool, ...], int], bool] = {}
-
-    def _intern(self, formula: Formula) -> int:
-        found = self.ids.get(formula)
-        if found is not None:
-            return found
-        kids = tuple(self._intern(c) for c in formula.children())
-        under: frozenset[int] = frozenset().union(*(self.atoms_under[k] for k in kids))
-        if isinstance(formula, Atom) and formula.name not in self.fluent_index:
-            under = frozenset({self.action_index[formula.name]})
-        self.ids[formula] = len(self.nodes)
-        self.nodes.append(formula)
-        self.kids.append(kids)
-        self.atoms_under.append(under)
-        return self.ids[formula]
 
     def holds(self, valuation: tuple[bool, ...], atom: int) -> bool:
         """Whether the formula holds just after an action of atom id ``atom`` (-1: none of the
@@ -493,8 +484,7 @@ class _StateFormula:
         return self._node(self.root, valuation, atom)
 
     def _node(self, k: int, valuation: tuple[bool, ...], atom: int) -> bool:
-        if atom not in self.atoms_under[k]:
-            atom = -1
+        atom = self.relevant(k, atom)
         key = (k, valuation, atom)
         found = self.memo.get(key)
         if found is not None:

@@ -763,14 +763,13 @@ class _Generated:
         if expr.op in _CONNECTIVE:
             joined = self.condition(expr, params)
             return None if joined is None else f"(1 if {joined} else 0)"
-        if expr.op in _SUM:  # flat: Python adds left to right as FSP does
+        if expr.op in _SUM:  # flat, left to right as FSP adds: no recursion along the chain
             first, rest = _sum_chain(expr)
             texts = [self.text(first, params), *(self.text(e, params) for _, e in rest)]
             if any(t is None for t in texts):
                 return None
-            signs = ["", *(f" {sign} " for sign, _ in rest)]
-            return "(" + "".join(f"{sign}{text}" for sign, text in zip(signs, texts,
-                                                                        strict=True)) + ")"
+            return self.sum_text(str(texts[0]), [(sign, str(t)) for (sign, _), t
+                                                 in zip(rest, texts[1:], strict=True)])
         left, right = self.text(expr.left, params), self.text(expr.right, params)
         if left is None or right is None:
             return None
@@ -779,6 +778,11 @@ class _Generated:
         if expr.op in _RELATION:
             return f"(1 if {left} {_RELATION[expr.op]} {right} else 0)"
         return f"{'_div' if expr.op == '/' else '_mod'}({left}, {right})"
+
+    @staticmethod
+    def sum_text(first: str, terms: Sequence[tuple[str, str]]) -> str:
+        """Python text of ``first + a - b ...`` from the texts of its operands."""
+        return "(" + first + "".join(f" {sign} {term}" for sign, term in terms) + ")"
 
     def condition(self, expr: n.Expr, params: Mapping[str, str] | None) -> str | None:
         """Python text of ``expr`` for a place that only asks whether it holds (an operand of
@@ -963,18 +967,17 @@ class _Vectorised(_Generated):
         if expr.op in _CONNECTIVE or expr.op in _RELATION:
             held = self.condition(expr, params)
             return None if held is None else f"_v_int({held})"
-        if expr.op in _SUM:  # flat, as in _Generated
-            first, rest = _sum_chain(expr)
-            texts = [self.text(first, params), *(self.text(e, params) for _, e in rest)]
-            if any(t is None for t in texts):
-                return None
-            signs = ["", *(f", {1 if sign == '+' else -1}, " for sign, _ in rest)]
-            return "_v_sum(" + "".join(f"{sign}{text}" for sign, text in zip(signs, texts,
-                                                                             strict=True)) + ")"
+        if expr.op in _SUM:
+            return super().text(expr, params)  # flat, through sum_text below
         left, right = self.text(expr.left, params), self.text(expr.right, params)
         if left is None or right is None:
             return None
         return f"{_VECTOR_ARITHMETIC[expr.op]}({left}, {right})"
+
+    @staticmethod
+    def sum_text(first: str, terms: Sequence[tuple[str, str]]) -> str:
+        signed = "".join(f", {1 if sign == '+' else -1}, {term}" for sign, term in terms)
+        return f"_v_sum({first}{signed})"
 
     def condition(self, expr: n.Expr, params: Mapping[str, str] | None) -> str | None:
         if isinstance(expr, n.Unary) and expr.op == "!":
