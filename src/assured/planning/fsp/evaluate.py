@@ -756,13 +756,14 @@ class _Generated:
         if isinstance(expr, n.Call):
             return self.call(expr, params)
         if isinstance(expr, n.Unary):
+            if expr.op == "!":
+                held = self.condition(expr.operand, params)
+                return None if held is None else self.as_int(self.not_text(held))
             inner = self.text(expr.operand, params)
-            if inner is None:
-                return None
-            return f"(-{inner})" if expr.op == "-" else f"(0 if {inner} else 1)"
-        if expr.op in _CONNECTIVE:
-            joined = self.condition(expr, params)
-            return None if joined is None else f"(1 if {joined} else 0)"
+            return None if inner is None else self.negate(inner)
+        if expr.op in _CONNECTIVE or expr.op in _RELATION:
+            held = self.condition(expr, params)
+            return None if held is None else self.as_int(held)
         if expr.op in _SUM:  # flat, left to right as FSP adds: no recursion along the chain
             first, rest = _sum_chain(expr)
             texts = [self.text(first, params), *(self.text(e, params) for _, e in rest)]
@@ -773,16 +774,7 @@ class _Generated:
         left, right = self.text(expr.left, params), self.text(expr.right, params)
         if left is None or right is None:
             return None
-        if expr.op in _ARITHMETIC:
-            return f"({left} {_ARITHMETIC[expr.op]} {right})"
-        if expr.op in _RELATION:
-            return f"(1 if {left} {_RELATION[expr.op]} {right} else 0)"
-        return f"{'_div' if expr.op == '/' else '_mod'}({left}, {right})"
-
-    @staticmethod
-    def sum_text(first: str, terms: Sequence[tuple[str, str]]) -> str:
-        """Python text of ``first + a - b ...`` from the texts of its operands."""
-        return "(" + first + "".join(f" {sign} {term}" for sign, term in terms) + ")"
+        return self.arithmetic(expr.op, left, right)
 
     def condition(self, expr: n.Expr, params: Mapping[str, str] | None) -> str | None:
         """Python text of ``expr`` for a place that only asks whether it holds (an operand of
@@ -791,18 +783,55 @@ class _Generated:
         of evaluation and the short circuits are those of :meth:`text`."""
         if isinstance(expr, n.Unary) and expr.op == "!":
             inner = self.condition(expr.operand, params)
-            return None if inner is None else f"(not {inner})"
+            return None if inner is None else self.not_text(inner)
         if isinstance(expr, n.BinOp) and expr.op in _CONNECTIVE:
             parts = [self.condition(e, params) for e in self.chain(expr, expr.op)]
             if any(p is None for p in parts):
                 return None
-            return "(" + f" {_CONNECTIVE[expr.op]} ".join(str(p) for p in parts) + ")"
+            return self.join_text(expr.op, [str(p) for p in parts])
         if isinstance(expr, n.BinOp) and expr.op in _RELATION:
             left, right = self.text(expr.left, params), self.text(expr.right, params)
             if left is None or right is None:
                 return None
             return f"({left} {_RELATION[expr.op]} {right})"
-        return self.text(expr, params)
+        value = self.text(expr, params)
+        return None if value is None else self.truth_text(value)
+
+    # the printing of each operation: Python here, numpy in _Vectorised
+    @staticmethod
+    def negate(value: str) -> str:
+        return f"(-{value})"
+
+    @staticmethod
+    def as_int(held: str) -> str:
+        """A truth value as FSP's 0 or 1."""
+        return f"(1 if {held} else 0)"
+
+    @staticmethod
+    def not_text(held: str) -> str:
+        return f"(not {held})"
+
+    @staticmethod
+    def join_text(op: str, parts: Sequence[str]) -> str:
+        """``&&`` or ``||`` of truth values, with Python's short circuits."""
+        return "(" + f" {_CONNECTIVE[op]} ".join(parts) + ")"
+
+    @staticmethod
+    def truth_text(value: str) -> str:
+        """Whether an integer holds (is not 0): Python's truth of it."""
+        return value
+
+    @staticmethod
+    def arithmetic(op: str, left: str, right: str) -> str:
+        """``* / %`` (Java's quotient and remainder)."""
+        if op in _ARITHMETIC:
+            return f"({left} {_ARITHMETIC[op]} {right})"
+        return f"{'_div' if op == '/' else '_mod'}({left}, {right})"
+
+    @staticmethod
+    def sum_text(first: str, terms: Sequence[tuple[str, str]]) -> str:
+        """Python text of ``first + a - b ...`` from the texts of its operands."""
+        return "(" + first + "".join(f" {sign} {term}" for sign, term in terms) + ")"
 
     @staticmethod
     def chain(expr: n.BinOp, op: str) -> list[n.Expr]:
@@ -955,43 +984,32 @@ class _Vectorised(_Generated):
             "_v_int": _v_int,
         })
 
-    def text(self, expr: n.Expr, params: Mapping[str, str] | None) -> str | None:
-        if isinstance(expr, n.Num | n.Var | n.Name | n.Call):
-            return super().text(expr, params)
-        if isinstance(expr, n.Unary):
-            if expr.op == "!":
-                inner = self.condition(expr.operand, params)
-                return None if inner is None else f"_v_int(np.logical_not({inner}))"
-            operand = self.text(expr.operand, params)
-            return None if operand is None else f"_v_neg({operand})"
-        if expr.op in _CONNECTIVE or expr.op in _RELATION:
-            held = self.condition(expr, params)
-            return None if held is None else f"_v_int({held})"
-        if expr.op in _SUM:
-            return super().text(expr, params)  # flat, through sum_text below
-        left, right = self.text(expr.left, params), self.text(expr.right, params)
-        if left is None or right is None:
-            return None
-        return f"{_VECTOR_ARITHMETIC[expr.op]}({left}, {right})"
+    @staticmethod
+    def negate(value: str) -> str:
+        return f"_v_neg({value})"
+
+    @staticmethod
+    def as_int(held: str) -> str:
+        return f"_v_int({held})"
+
+    @staticmethod
+    def not_text(held: str) -> str:
+        return f"np.logical_not({held})"
+
+    @staticmethod
+    def join_text(op: str, parts: Sequence[str]) -> str:
+        """Both sides evaluated (see the class)."""
+        return f"{_VECTOR_CONNECTIVE[op]}({', '.join(parts)})"
+
+    @staticmethod
+    def truth_text(value: str) -> str:
+        return f"({value} != 0)"
+
+    @staticmethod
+    def arithmetic(op: str, left: str, right: str) -> str:
+        return f"{_VECTOR_ARITHMETIC[op]}({left}, {right})"
 
     @staticmethod
     def sum_text(first: str, terms: Sequence[tuple[str, str]]) -> str:
         signed = "".join(f", {1 if sign == '+' else -1}, {term}" for sign, term in terms)
         return f"_v_sum({first}{signed})"
-
-    def condition(self, expr: n.Expr, params: Mapping[str, str] | None) -> str | None:
-        if isinstance(expr, n.Unary) and expr.op == "!":
-            inner = self.condition(expr.operand, params)
-            return None if inner is None else f"np.logical_not({inner})"
-        if isinstance(expr, n.BinOp) and expr.op in _CONNECTIVE:
-            parts = [self.condition(e, params) for e in self.chain(expr, expr.op)]
-            if any(p is None for p in parts):
-                return None
-            return f"{_VECTOR_CONNECTIVE[expr.op]}({', '.join(str(p) for p in parts)})"
-        if isinstance(expr, n.BinOp) and expr.op in _RELATION:
-            left, right = self.text(expr.left, params), self.text(expr.right, params)
-            if left is None or right is None:
-                return None
-            return f"({left} {_RELATION[expr.op]} {right})"
-        value = self.text(expr, params)
-        return None if value is None else f"({value} != 0)"
