@@ -626,14 +626,11 @@ class SequentialCompiler:
         if self.at_once:
             indexed = compile_indexed(ctx, definition, self.base, self.locals, self.max_states)
             if indexed is not None:
-                if indexed.in_order:
-                    lts = _lts(indexed.actions, indexed.num_states, indexed.src, indexed.act,
-                               indexed.dst, 0, definition.name, indexed.names)
-                else:
-                    lts = _sorted_lts(indexed.actions, indexed.num_states, indexed.src,
-                                      indexed.act, indexed.dst, 0, definition.name,
-                                      indexed.names)
-                return Machine(_deduplicated(lts))
+                build = _lts if indexed.in_order else _sorted_lts
+                return Machine(_deduplicated(build(
+                    indexed.actions, indexed.num_states, indexed.src, indexed.act, indexed.dst,
+                    0, definition.name, indexed.names,
+                )))
         ids = self.states
         names: list[str] = []
         queue: deque[tuple[int, _Body, Scope]] = deque()
