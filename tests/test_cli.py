@@ -13,6 +13,8 @@ from hypothesis import strategies as st
 from typer.testing import CliRunner
 
 from assured.cli import app
+from assured.errors import InputError
+from assured.planning.fsp.syntax import parse_program
 
 ROOT = Path(__file__).resolve().parent.parent
 PAPER = ROOT / "missions" / "paper"
@@ -126,6 +128,42 @@ def test_mangled_missions_give_clean_errors(tmp_path: Path, data: st.DataObject)
     assert result.exit_code in (0, 2, 3)
     if result.exit_code == 2:
         assert "error:" in result.stderr
+
+
+FSP_BASES = [(ROOT / "tests" / "fsp" / f"{name}.lts").read_text()
+             for name in ("paper_worked_example", "grid_patrol_avoid", "two_robots_forall")]
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow,
+                                                                HealthCheck.function_scoped_fixture])
+@given(st.data())
+def test_mangled_fsp_gives_clean_errors(tmp_path: Path, data: st.DataObject) -> None:
+    """MTSA specifications with random edits through `assured synth`: a verdict (0 or 3) or a
+    clean error (2, the message on stderr), never a traceback; a text that no longer parses
+    is exit 2."""
+    text = data.draw(st.sampled_from(FSP_BASES))
+    for _ in range(data.draw(st.integers(1, 4))):
+        position = data.draw(st.integers(0, max(len(text) - 1, 0)))
+        edit = data.draw(st.sampled_from(["delete", "insert", "replace"]))
+        piece = data.draw(st.sampled_from([*"[](){},:;-.=|!<>~@+*/%\\01239 \n", "when", "->",
+                                           "||", "..", "Q", "go[9]"]))
+        if edit == "delete":
+            text = text[:position] + text[position + 1:]
+        elif edit == "insert":
+            text = text[:position] + piece + text[position:]
+        else:
+            text = text[:position] + piece + text[position + 1:]
+    path = tmp_path / "mangled.lts"
+    path.write_text(text)
+    result = runner.invoke(app, ["synth", str(path), "--json"])
+    assert isinstance(result.exception, SystemExit | None), result.exception
+    assert result.exit_code in (0, 2, 3)
+    if result.exit_code == 2:
+        assert "error:" in result.stderr
+    try:
+        parse_program(text, str(path))
+    except InputError:
+        assert result.exit_code == 2
 
 
 def test_sim_json_summary(tmp_path: Path) -> None:
