@@ -512,6 +512,8 @@ class LiveHub:
                              monitor=monitor,
                              patrol_targets=mission.patrol_targets if mission else (),
                              trail_points=self.settings.trail_points)
+            if mission is not None and mission.alert_cells:
+                view.alert = False  # the Alert LTS, like the board, starts with the alert off
             entry = _Robot(view, link)
             self._robots[name] = entry
         entry.bus = bus

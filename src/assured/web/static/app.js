@@ -251,8 +251,12 @@ function showFrame(frame, robots) {
       ctx.beginPath(); ctx.arc(pose.x, pose.y, 16, 0, 2 * Math.PI); ctx.stroke();
       ctx.beginPath(); ctx.moveTo(pose.x, pose.y);
       ctx.lineTo(pose.x + 28 * Math.cos(pose.heading), pose.y + 28 * Math.sin(pose.heading)); ctx.stroke();
-      ctx.fillStyle = colour; ctx.font = "bold 13px system-ui";
-      ctx.fillText(`${frame.robot} (${pose.x.toFixed(0)}, ${pose.y.toFixed(0)})`, pose.x + 20, pose.y - 18);
+      // white on the robot's colour: readable over blue obstacles and the grey floor alike
+      const text = `${frame.robot} (${pose.x.toFixed(0)}, ${pose.y.toFixed(0)})`;
+      ctx.font = "bold 13px system-ui";
+      const width = ctx.measureText(text).width;
+      ctx.fillStyle = colour; ctx.fillRect(pose.x + 16, pose.y - 32, width + 8, 19);
+      ctx.fillStyle = "#ffffff"; ctx.fillText(text, pose.x + 20, pose.y - 18);
     } else {
       ctx.fillStyle = "#ff8a80"; ctx.font = "bold 14px system-ui";
       ctx.fillText("robot not detected", 12, 22);
