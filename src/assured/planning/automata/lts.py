@@ -33,18 +33,48 @@ def sorted_unique(values: IntArray) -> IntArray:
     return ordered[keep]
 
 
-def sorted_unique_counts(values: IntArray) -> tuple[IntArray, IntArray]:
-    """Sorted distinct values and how often each occurs: ``np.unique(values,
-    return_counts=True)`` without its per-call checks, which dominate on the small frontiers of
-    a breadth-first search (thousands of layers on a large grid)."""
-    if len(values) == 0:
-        return values, values
-    ordered = np.sort(values)
-    first = np.empty(len(ordered), dtype=bool)
-    first[0] = True
-    np.not_equal(ordered[1:], ordered[:-1], out=first[1:])
-    starts = np.flatnonzero(first)
-    return ordered[starts], np.diff(starts, append=len(ordered))
+def group_rows(
+    columns: Sequence[npt.NDArray[np.integer]], bounds: Sequence[int], num_rows: int
+) -> tuple[IntArray, IntArray]:
+    """Equal rows of ``columns`` (``0 <= columns[i] < bounds[i]``) grouped: ``(group, first)``,
+    ``group[k]`` the group of row ``k``, numbered in the lexicographic order of the rows (first
+    column most significant, as ``np.unique(..., axis=0)`` numbers them), and ``first[g]`` the
+    first row of group ``g``.
+
+    The columns are packed into one integer key (renumbered densely whenever the next column
+    could overflow it), and keys are numbered by a counting pass over the key range when it is
+    small, else by one sort of integers: O(rows x columns), never a sort of rows.
+    """
+    key = np.zeros(num_rows, dtype=np.int64)
+    bound = 1
+    for column, size in zip(columns, bounds, strict=True):
+        size = max(size, 1)
+        if bound * size > _PACKED_KEY_LIMIT:
+            key = _dense_numbers(key, bound)
+            bound = int(key.max()) + 1 if num_rows else 1
+        key = key * size + column
+        bound *= size
+    group = _dense_numbers(key, bound)
+    count = int(group.max()) + 1 if num_rows else 0
+    first = np.full(count, num_rows, dtype=np.int64)
+    np.minimum.at(first, group, np.arange(num_rows, dtype=np.int64))
+    return group, first
+
+
+#: Largest packed key :func:`group_rows` lets grow (far below 2**63, so one more column fits).
+_PACKED_KEY_LIMIT = 1 << 40
+
+
+def _dense_numbers(key: IntArray, bound: int) -> IntArray:
+    """``key`` (``0 <= key < bound``) renumbered 0, 1, ... in increasing order of the values."""
+    if bound <= max(4 * len(key), 1 << 16):  # a counting pass over the key range
+        present = np.zeros(bound, dtype=bool)
+        present[key] = True
+        numbers = np.cumsum(present, dtype=np.int64) - 1
+        dense: IntArray = numbers[key]
+        return dense
+    _, inverse = np.unique(key, return_inverse=True)
+    return np.asarray(inverse, dtype=np.int64).reshape(-1)
 
 
 def group_by(keys: IntArray, values: IntArray, size: int) -> tuple[IntArray, IntArray]:

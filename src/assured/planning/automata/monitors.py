@@ -54,12 +54,15 @@ from __future__ import annotations
 from collections import deque
 from collections.abc import Collection, Mapping
 from dataclasses import dataclass
+from itertools import pairwise, repeat
 from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
 from assured.errors import UnsupportedFormulaError
 from assured.planning.automata.automaton import VIOLATION, BoolArray, IntTable, Monitor, explore
+from assured.planning.automata.lts import group_rows
 from assured.planning.logic.analysis import (
     cosafety_problem,
     formula_alphabet,
@@ -310,34 +313,45 @@ def action_classes(
     """Group the actions of ``alphabet`` by (effect on each fluent, action atom); class 0 is the
     actions outside it. Classes are numbered in the order their least action (by name) comes.
 
-    O(|alphabet| + sum of the fluents' sets): each action's effects are gathered as one base-3
-    code by walking the fluents' sets (a grid's fluents name hundreds of thousands of actions,
-    so nothing is done per action and fluent), and no sort of the alphabet is needed.
+    O(|alphabet| + sum of the fluents' sets) dictionary look-ups, done by ``map`` (a grid's
+    fluents name hundreds of thousands of actions), and array work: one effect digit per action
+    and fluent, the rows grouped by :func:`~assured.planning.automata.lts.group_rows`; no sort of
+    the alphabet's names is needed, only the least name of each group.
     """
+    names = list(alphabet)
+    index = dict(zip(names, range(len(names)), strict=True))
     atom_of = {name: i for i, name in enumerate(actions)}
-    code: dict[str, int] = {}
-    for position, fluent in enumerate(fluents):  # digit = effect + 1; initiating wins
-        weight = 3**position
-        for action in fluent.terminating:
-            code[action] = code.get(action, 0) + weight
-        for action in fluent.initiating:
-            code[action] = code.get(action, 0) + (2 - code.get(action, 0) // weight % 3) * weight
-    least: dict[tuple[int, int], str] = {}
-    signature_of: dict[str, tuple[int, int]] = {}
-    for action in alphabet:
-        signature = (code.get(action, 0), atom_of.get(action, -1))
-        signature_of[action] = signature
-        first = least.get(signature)
-        if first is None or action < first:
-            least[signature] = action
-    order = sorted(least, key=least.__getitem__)
-    number = {signature: index + 1 for index, signature in enumerate(order)}
+    atom = np.zeros(len(names), dtype=np.int64)  # the action atom + 1 (0: none)
+    for name, number in atom_of.items():
+        position = index.get(name)
+        if position is not None:
+            atom[position] = number + 1
+    digits: list[npt.NDArray[np.int8]] = []
+    for fluent in fluents:  # digit = effect + 1: 0 keeps, 1 clears, 2 sets; initiating wins
+        digit = np.zeros(len(names), dtype=np.int8)
+        digit[_positions(index, fluent.terminating)] = 1
+        digit[_positions(index, fluent.initiating)] = 2
+        digits.append(digit)
+    group, _ = group_rows([atom, *digits], [len(actions) + 1, *[3] * len(digits)], len(names))
+    members = np.argsort(group, kind="stable").tolist()
+    ends = np.cumsum(np.bincount(group)).tolist()
+    least = [min(members[lo:hi], key=names.__getitem__) for lo, hi in pairwise([0, *ends])]
+    order = sorted(range(len(least)), key=lambda g: names[least[g]])
+    number = np.empty(len(least), dtype=np.int64)
+    number[np.asarray(order, dtype=np.int64)] = np.arange(1, len(order) + 1, dtype=np.int64)
     table = [_Class(tuple(-1 for _ in fluents), -1, False)]
-    for effects_code, atom in order:
-        effects = tuple(effects_code // 3**i % 3 - 1 for i in range(len(fluents)))
-        table.append(_Class(effects, atom, True))
-    classes = {action: number[signature] for action, signature in signature_of.items()}
+    for g in order:
+        first = least[g]
+        effects = tuple(int(digit[first]) - 1 for digit in digits)
+        table.append(_Class(effects, atom_of.get(names[first], -1), True))
+    classes = dict(zip(names, number[group].tolist(), strict=True))
     return classes, table
+
+
+def _positions(index: Mapping[str, int], names: Collection[str]) -> npt.NDArray[np.int64]:
+    """Positions in ``index`` of those of ``names`` it has."""
+    found = np.fromiter(map(index.get, names, repeat(-1)), dtype=np.int64, count=len(names))
+    return found[found >= 0]
 
 
 def compile_safety(

@@ -31,7 +31,7 @@ from assured.planning.automata.automaton import (
     explore,
     fluent_monitor,
 )
-from assured.planning.automata.lts import LTS, sorted_unique
+from assured.planning.automata.lts import LTS, group_rows, sorted_unique
 from assured.planning.game.problem import ControlProblem
 from assured.planning.logic.formula import (
     Const,
@@ -78,9 +78,9 @@ def fold_monitors(monitors: Sequence[Monitor], actions: tuple[str, ...]) -> Join
             (), np.zeros((1, 1), dtype=np.int64), np.zeros(len(actions), dtype=np.int64), {},
             np.zeros((1, 0), dtype=np.int64),
         )
-    per_monitor = np.stack([m.class_array(actions) for m in monitors], axis=1)
-    signatures, action_class = np.unique(per_monitor, axis=0, return_inverse=True)
-    action_class = np.asarray(action_class, dtype=np.int64).reshape(-1)
+    per_monitor = [m.class_array(actions) for m in monitors]
+    action_class, first = group_rows(per_monitor, [m.num_classes for m in monitors], len(actions))
+    signatures = np.stack([column[first] for column in per_monitor], axis=1)
     tables = [np.asarray(m.table) for m in monitors]
     start = tuple(m.initial for m in monitors)
     sig_rows = signatures.tolist()

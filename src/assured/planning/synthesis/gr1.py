@@ -36,7 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from assured.planning.automata.lts import sorted_unique, sorted_unique_counts
+from assured.planning.automata.lts import sorted_unique
 from assured.planning.game.arena import Game
 
 IntArray = npt.NDArray[np.int64]
@@ -274,22 +274,20 @@ def _attract_more(
     added = targets[~inside[targets]]
     inside[added] = True
     parts = [added]
-    layers = [np.zeros(len(added), dtype=np.int64)]
     frontier = targets
-    layer = 0
     while len(frontier):
-        layer += 1
         preds = arena.predecessors(frontier)
         preds = preds[~inside[preds]]
         if len(preds) == 0:
             break
-        unique, hits = sorted_unique_counts(preds)
-        counters[unique] -= hits
-        frontier = unique[counters[unique] <= 0]
+        # a large grid has thousands of small layers: as few numpy calls per layer as can be
+        # (an unbuffered subtraction with repeats instead of counting distinct predecessors)
+        np.subtract.at(counters, preds, 1)
+        frontier = sorted_unique(preds[counters[preds] <= 0])
         inside[frontier] = True
         parts.append(frontier)
-        layers.append(np.full(len(frontier), layer, dtype=np.int64))
-    return np.concatenate(parts), np.concatenate(layers)
+    sizes = np.fromiter(map(len, parts), dtype=np.int64, count=len(parts))
+    return np.concatenate(parts), np.repeat(np.arange(len(parts), dtype=np.int64), sizes)
 
 
 def _reach_back(
@@ -331,8 +329,8 @@ def _stay_or_reach(
         if len(preds) == 0:
             break
         on_env = env[preds]
-        controller, hits = sorted_unique_counts(preds[~on_env])
-        counts[controller] -= hits
+        controller = preds[~on_env]
+        np.subtract.at(counts, controller, 1)
         frontier = sorted_unique(
             np.concatenate([preds[on_env], controller[counts[controller] <= 0]]))
         marks[frontier] = False
