@@ -322,10 +322,10 @@ def action_classes(
     index = dict(zip(names, range(len(names)), strict=True))
     atom_of = {name: i for i, name in enumerate(actions)}
     atom = np.zeros(len(names), dtype=np.int64)  # the action atom + 1 (0: none)
-    for name, number in atom_of.items():
+    for name, atom_id in atom_of.items():
         position = index.get(name)
         if position is not None:
-            atom[position] = number + 1
+            atom[position] = atom_id + 1
     digits: list[npt.NDArray[np.int8]] = []
     for fluent in fluents:  # digit = effect + 1: 0 keeps, 1 clears, 2 sets; initiating wins
         digit = np.zeros(len(names), dtype=np.int8)
