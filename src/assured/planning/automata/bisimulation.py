@@ -33,7 +33,7 @@ from collections.abc import Callable
 import numpy as np
 import numpy.typing as npt
 
-from assured.planning.automata.lts import LTS, IntArray
+from assured.planning.automata.lts import LTS, IntArray, sorted_unique
 
 UIntArray = npt.NDArray[np.uint64]
 
@@ -60,10 +60,14 @@ _code_hash: Callable[[IntArray], UIntArray] = _splitmix64
 
 
 def _action_ranks(lts: LTS) -> IntArray:
-    """``rank[a]``: position of action id ``a`` when the alphabet is sorted by name."""
-    order = sorted(range(len(lts.actions)), key=lambda a: lts.actions[a])
-    rank = np.empty(len(lts.actions), dtype=np.int64)
-    rank[np.asarray(order, dtype=np.int64)] = np.arange(len(order), dtype=np.int64)
+    """``rank[a]``: position of action id ``a`` among the actions that label a transition,
+    sorted by name (0 for the others, which no transition carries). Only the order of the ranks
+    matters, and only the labels are sorted: a controller over a grid's alphabet of hundreds of
+    thousands of actions uses a few thousand of them."""
+    used = sorted_unique(lts.act).tolist()
+    used.sort(key=lts.actions.__getitem__)
+    rank = np.zeros(len(lts.actions), dtype=np.int64)
+    rank[np.asarray(used, dtype=np.int64)] = np.arange(len(used), dtype=np.int64)
     return rank
 
 
@@ -370,6 +374,7 @@ def minimise(lts: LTS) -> LTS:
         names = tuple(lts.state_names[r] for r in rep.tolist())
     return LTS(
         lts.actions, lts.controllable, count, src, act, dst, 0, lts.name, names,
+        alphabet_checked=True,  # the alphabet of an LTS, checked when it was built
     )
 
 

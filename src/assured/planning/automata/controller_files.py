@@ -7,6 +7,8 @@ controllable, so a controller file is self-contained.
 from __future__ import annotations
 
 import json
+from collections.abc import Iterable
+from json.encoder import encode_basestring_ascii
 from pathlib import Path
 from typing import Any
 
@@ -21,18 +23,34 @@ VERSION = 1
 
 
 def controller_to_json(controller: LTS, *, mission: str = "") -> str:
-    document = {
+    """The controller as an ``assured.controller`` JSON document, exactly the text
+    ``json.dumps(document, indent=1)`` gives, with the two long lists (the alphabet, a grid's
+    hundreds of thousands of action names, and the transitions) joined in bulk: the encoder
+    ``json`` uses for indented output works value by value in Python. O(size of the text)."""
+    header = {
         "format": FORMAT,
         "version": VERSION,
         "name": controller.name,
         "mission": mission,
         "initial": controller.initial,
         "num_states": controller.num_states,
-        "actions": list(controller.actions),
-        "controllable": sorted(controller.controllable),
-        "transitions": [[s, a, t] for s, a, t in controller.transitions()],
     }
-    return json.dumps(document, indent=1)
+    fields = [f" {json.dumps(key)}: {json.dumps(value)}" for key, value in header.items()]
+    fields.append(' "actions": ' + _json_list(map(encode_basestring_ascii, controller.actions)))
+    controllable = sorted(controller.controllable)
+    fields.append(' "controllable": ' + _json_list(map(encode_basestring_ascii, controllable)))
+    fields.append(' "transitions": ' + _json_list(
+        f"[\n   {s},\n   {encode_basestring_ascii(a)},\n   {t}\n  ]"
+        for s, a, t in controller.transitions()
+    ))
+    return "{\n" + ",\n".join(fields) + "\n}"
+
+
+def _json_list(items: Iterable[str]) -> str:
+    """Encoded ``items`` (JSON texts, never empty) as a list at the second level of an
+    ``indent=1`` document."""
+    body = ",\n  ".join(items)
+    return f"[\n  {body}\n ]" if body else "[]"
 
 
 #: The most states a controller file may declare: synthesis never writes a controller larger

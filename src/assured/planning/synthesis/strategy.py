@@ -111,7 +111,7 @@ def extract_strategy(game: Game, solution: Solution, *, name: str = "C") -> Stra
     controller = LTS(
         env.actions, env.controllable, len(index),
         np.array(src, dtype=np.int64), np.array(act, dtype=np.int64),
-        np.array(dst, dtype=np.int64), 0, name,
+        np.array(dst, dtype=np.int64), 0, name, alphabet_checked=True,  # the environment's
     )
     return Strategy(
         controller,
