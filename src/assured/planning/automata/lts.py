@@ -391,10 +391,49 @@ def _explore_layers(start: int, size: int,
     return np.concatenate(layers)
 
 
-def _numbered(codes: IntArray, wanted: IntArray) -> IntArray:
-    """The positions in ``codes`` (distinct) of the codes ``wanted`` (all among them)."""
+def _numbered(codes: IntArray, wanted: IntArray, size: int) -> IntArray:
+    """The positions in ``codes`` (distinct, below ``size``) of the codes ``wanted`` (all among
+    them): a table over the code range when it is small against the arrays, else a sort and a
+    binary search."""
+    if size <= _DENSE_FACTOR * (len(codes) + len(wanted)):
+        position = np.empty(size, dtype=np.int64)
+        position[codes] = np.arange(len(codes), dtype=np.int64)
+        found: IntArray = position[wanted]
+        return found
     by_code = np.argsort(codes)  # distinct: any sort gives the one order
     return by_code[np.searchsorted(codes[by_code], wanted)]
+
+
+def _distinct_order(keys: IntArray, size: int) -> IntArray:
+    """``np.argsort(keys)`` of distinct keys below ``size``: a counting pass over the key range
+    when it is small against the keys, else a sort."""
+    if size > _DENSE_FACTOR * len(keys):
+        return np.argsort(keys)
+    slot = np.full(size, -1, dtype=np.int64)
+    slot[keys] = np.arange(len(keys), dtype=np.int64)
+    ordered: IntArray = slot[slot >= 0]
+    return ordered
+
+
+#: A table over a code range is used when the range is at most this many times the codes.
+_DENSE_FACTOR = 4
+
+
+def _offsets(sources: IntArray, num_states: int) -> IntArray:
+    """CSR offsets of transitions with these sources, grouped by source: a counting pass."""
+    offsets = np.zeros(num_states + 1, dtype=np.int64)
+    np.cumsum(np.bincount(sources, minlength=num_states), out=offsets[1:])
+    return offsets
+
+
+def _action_ids(lts: LTS, names: list[str]) -> list[int]:
+    """The ids of ``names`` in ``lts``: by a scan of the alphabet for a few names when its index
+    is not built (a grid's alphabet has hundreds of thousands of names; its index costs more
+    than a few scans), else from the index."""
+    if len(names) <= 8 and "action_index" not in lts.__dict__:
+        return [lts.actions.index(name) for name in names]
+    index = lts.action_index
+    return [index[name] for name in names]
 
 
 class _OverBudget(Exception):
@@ -435,7 +474,7 @@ def parallel(left: LTS, right: LTS, *, name: str | None = None,
     # the alphabet is left's then right's new actions; only the smaller side is walked by name
     # (a grid's motion has hundreds of thousands of actions, the alert two)
     small, big = (right, left) if len(right.actions) <= len(left.actions) else (left, right)
-    common = {a for a in small.actions if a in big.action_index}
+    common = set(small.actions).intersection(big.actions)  # |big| look-ups in a small set
     alphabet = (*left.actions, *(a for a in right.actions if a not in common))
     label = name or f"{left.name}||{right.name}"
     control = left.controllable | right.controllable
@@ -448,23 +487,25 @@ def parallel(left: LTS, right: LTS, *, name: str | None = None,
             "states do not fit in 62 bits; compose smaller parts first"
         )
     map1 = np.arange(len(left.actions), dtype=np.int64)
+    common_names = list(common)
+    in_left = dict(zip(common_names, _action_ids(left, common_names), strict=True))
     new_in_right = iter(range(len(left.actions), len(alphabet)))
-    map2 = np.array([left.action_index[a] if a in common else next(new_in_right)
+    map2 = np.array([in_left[a] if a in common else next(new_in_right)
                      for a in right.actions], dtype=np.int64)
-    index = {a: int(map2[k]) for k, a in enumerate(right.actions)}
     shared = sorted(common - {TAU})
-    shared1 = _marked(len(left.actions), [left.action_index[a] for a in shared])[left.act]
-    shared2 = _marked(len(right.actions), [right.action_index[a] for a in shared])[right.act]
+    ids1, ids2 = _action_ids(left, shared), _action_ids(right, shared)
+    shared1 = _marked(len(left.actions), ids1)[left.act]
+    shared2 = _marked(len(right.actions), ids2)[right.act]
 
     # each move's place in the full product's transition list, to keep that order:
     # left alone (own1 x S2), right alone (S1 x own2), then per shared action (k1 x k2)
     own1, own2 = np.flatnonzero(~shared1), np.flatnonzero(~shared2)
     by_source1 = own1[np.argsort(left.src[own1], kind="stable")]
-    offsets1 = np.searchsorted(left.src[by_source1], np.arange(n1 + 1))
+    offsets1 = _offsets(left.src[own1], n1)
     rank1 = np.empty(len(left.act), dtype=np.int64)
     rank1[own1] = np.arange(len(own1))
     by_source2 = own2[np.argsort(right.src[own2], kind="stable")]
-    offsets2 = np.searchsorted(right.src[by_source2], np.arange(n2 + 1))
+    offsets2 = _offsets(right.src[own2], n2)
     rank2 = np.empty(len(right.act), dtype=np.int64)
     rank2[own2] = np.arange(len(own2))
     base_right = len(own1) * n2
@@ -473,7 +514,7 @@ def parallel(left: LTS, right: LTS, *, name: str | None = None,
     width = len(alphabet)
     sync1 = np.flatnonzero(shared1)
     sync1 = sync1[np.argsort(left.src[sync1], kind="stable")]
-    sync_offsets1 = np.searchsorted(left.src[sync1], np.arange(n1 + 1))
+    sync_offsets1 = _offsets(left.src[sync1], n1)
     sync2 = np.flatnonzero(shared2)
     sync_key2 = right.src[sync2] * width + map2[right.act[sync2]]
     order2 = np.argsort(sync_key2, kind="stable")
@@ -482,13 +523,13 @@ def parallel(left: LTS, right: LTS, *, name: str | None = None,
     action_width = np.zeros(width, dtype=np.int64)
     rank_shared1 = np.zeros(len(left.act), dtype=np.int64)
     rank_shared2 = np.zeros(len(right.act), dtype=np.int64)
-    for action in shared:
-        k1 = np.flatnonzero(left.act == left.action_index[action])
-        k2 = np.flatnonzero(right.act == right.action_index[action])
+    for id1, id2 in zip(ids1, ids2, strict=True):
+        k1 = np.flatnonzero(left.act == id1)
+        k2 = np.flatnonzero(right.act == id2)
         rank_shared1[k1] = np.arange(len(k1))
         rank_shared2[k2] = np.arange(len(k2))
-        action_base[index[action]] = base
-        action_width[index[action]] = len(k2)
+        action_base[map2[id2]] = base
+        action_width[map2[id2]] = len(k2)
         base += len(k1) * len(k2)
 
     parts_src: list[IntArray] = []
@@ -536,8 +577,8 @@ def parallel(left: LTS, right: LTS, *, name: str | None = None,
                             "states)", max_states)
     src = np.concatenate(parts_src)
     act = np.concatenate(parts_act)
-    dst = _numbered(codes, np.concatenate(parts_dst))
-    order = np.argsort(np.concatenate(parts_key))
+    dst = _numbered(codes, np.concatenate(parts_dst), n1 * n2)
+    order = _distinct_order(np.concatenate(parts_key), base)
     names = None
     if (left.state_names or right.state_names) and len(codes) <= config.MAX_NAMED_PRODUCT_STATES:
         left_names = left.state_names or tuple(f"Q{k}" for k in range(n1))
@@ -746,7 +787,7 @@ def compose_reachable(components: Sequence[LTS], *, name: str | None = None,
     empty = np.zeros(0, dtype=np.int64)
     src = np.concatenate(parts_src) if parts_src else empty
     act = np.concatenate(parts_act) if parts_act else empty
-    dst = _numbered(codes, np.concatenate(parts_dst)) if parts_dst else empty
+    dst = _numbered(codes, np.concatenate(parts_dst), total) if parts_dst else empty
     order = np.lexsort((dst, act, src))
     names = None
     if any(c.state_names for c in components) and len(codes) <= config.MAX_NAMED_PRODUCT_STATES:
