@@ -74,9 +74,21 @@ class Monitor:
         return int(self.table[state, self.class_of(action)])
 
     def class_array(self, actions: tuple[str, ...]) -> npt.NDArray[np.int64]:
-        """Class id of each action of an environment alphabet, for vectorised stepping."""
-        return np.fromiter(map(self.classes.get, actions, repeat(0)), dtype=np.int64,
-                           count=len(actions))
+        """Class id of each action of an environment alphabet (distinct names), for vectorised
+        stepping. A monitor of a few actions (an action atom) finds them by a scan of the
+        alphabet rather than looking every name of a grid's alphabet up."""
+        if len(self.classes) > _SCANNED_ACTIONS:
+            return np.fromiter(map(self.classes.get, actions, repeat(0)), dtype=np.int64,
+                               count=len(actions))
+        array = np.zeros(len(actions), dtype=np.int64)
+        for name, number in self.classes.items():
+            if name in actions:
+                array[actions.index(name)] = number
+        return array
+
+
+#: Up to this many listed actions, :meth:`Monitor.class_array` scans the alphabet for each.
+_SCANNED_ACTIONS = 4
 
 
 def fluent_monitor(fluent: Fluent) -> Monitor:

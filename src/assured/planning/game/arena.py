@@ -200,7 +200,9 @@ def build_game(
     controllable = env.controllable_mask
     code_space = env.num_states * num_q
     dense = code_space <= DENSE_CODE_LIMIT
-    ids = np.full(code_space if dense else 0, -1, dtype=np.int64)
+    # int32 ids when the state budget allows: the table is the game's largest array
+    id_type = np.int32 if max_states < 2**31 - 1 else np.int64
+    ids = np.full(code_space if dense else 0, -1, dtype=id_type)
     lookup: dict[int, int] = {}
 
     first = env.initial * num_q
@@ -246,7 +248,7 @@ def build_game(
             fresh_codes = sorted_unique(codes[target < 0])
             new_ids = np.arange(count, count + len(fresh_codes), dtype=np.int64)
             ids[fresh_codes] = new_ids
-            target = ids[codes]
+            target = ids[codes].astype(np.int64)
         else:
             code_list = codes.tolist()
             fresh = sorted({c for c in code_list if c not in lookup})
