@@ -44,6 +44,15 @@ BoolArray = npt.NDArray[np.bool_]
 UNRANKED = np.iinfo(np.int64).max
 
 
+def _gather(lo: IntArray, deg: IntArray, total: int) -> IntArray:
+    """Positions ``lo[i] .. lo[i] + deg[i] - 1`` for every ``i``, laid end to end (``total`` of
+    them). Array methods rather than numpy's function wrappers: the solver calls this once per
+    BFS layer, thousands of times on a large grid, mostly on small frontiers."""
+    ends = deg.cumsum()
+    positions: IntArray = (lo - ends + deg).repeat(deg) + np.arange(total)
+    return positions
+
+
 @dataclass(frozen=True, eq=False)
 class Arena:
     """The game's relevant moves in both directions, as CSR arrays.
@@ -83,13 +92,12 @@ class Arena:
     def successors(self, states: IntArray) -> tuple[IntArray, IntArray]:
         """``(position in states, target)`` of every move out of ``states``."""
         lo = self.succ_offsets[states]
-        deg = self.succ_offsets[states + 1] - lo
+        deg = self.out_degree[states]
         total = int(deg.sum())
         if total == 0:
             return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
-        owner = np.repeat(np.arange(len(states)), deg)
-        starts = np.repeat(lo - np.cumsum(deg) + deg, deg)
-        return owner, self.succ_dst[starts + np.arange(total)]
+        owner = np.arange(len(states)).repeat(deg)
+        return owner, self.succ_dst[_gather(lo, deg, total)]
 
     def predecessors(self, states: IntArray) -> IntArray:
         """Sources of every move into ``states`` (with multiplicity)."""
@@ -98,8 +106,7 @@ class Arena:
         total = int(deg.sum())
         if total == 0:
             return np.zeros(0, dtype=np.int64)
-        starts = np.repeat(lo - np.cumsum(deg) + deg, deg)
-        return self.pred_src[starts + np.arange(total)]
+        return self.pred_src[_gather(lo, deg, total)]
 
     def cpre(self, target: BoolArray) -> BoolArray:
         """Controllable predecessor of ``target`` (see the module docstring)."""
