@@ -67,11 +67,13 @@ def mission_yaml(n: int, *, seed: int = 0, alert: bool = True, can_fail: bool = 
     return "\n".join(lines) + "\n"
 
 
-def write_family(directory: Path, sizes: list[int], *, seed: int = 0) -> dict[int, Path]:
+def write_family(
+    directory: Path, sizes: list[int], *, seed: int = 0, can_fail: bool = False
+) -> dict[int, Path]:
     directory.mkdir(parents=True, exist_ok=True)
     paths = {}
     for n in sizes:
-        path = directory / f"grid{n}.yaml"
-        path.write_text(mission_yaml(n, seed=seed), encoding="utf-8")
+        path = directory / f"grid{n}{'-fail' if can_fail else ''}.yaml"
+        path.write_text(mission_yaml(n, seed=seed, can_fail=can_fail), encoding="utf-8")
         paths[n] = path
     return paths

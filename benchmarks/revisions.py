@@ -7,7 +7,10 @@ solver's own seconds (``seconds`` of the JSON summary: synthesis without loading
 process are both reported, with the peak memory.
 
     python benchmarks/revisions.py --tree before=/path/to/old/src --tree after=src \\
-        [--sizes 64 128] [--repeat 5]
+        [--sizes 64 128] [--repeat 5] [--can-fail]
+
+``--can-fail`` runs the family with moves that may fail (the "delayed" family). ``cpu s`` is the
+child's user + system time (best run), steadier than wall time on a loaded machine.
 
 A tree is the ``src`` folder of a checkout (``git worktree add /tmp/old REV`` makes one); the
 interpreter is this one, so both trees run with the same dependencies.
@@ -36,6 +39,7 @@ def main() -> None:
                         help="NAME=PATH of a source tree (give two)")
     parser.add_argument("--sizes", type=int, nargs="+", default=[64, 128])
     parser.add_argument("--repeat", type=int, default=5)
+    parser.add_argument("--can-fail", action="store_true", help="moves may fail (delayed)")
     args = parser.parse_args()
     trees = dict(item.split("=", 1) for item in args.tree)
     if len(trees) != 2:
@@ -47,16 +51,17 @@ def main() -> None:
     pin = ["taskset", "-c", "0"] if _has_taskset() else []
     names = list(trees)
     print(f"{'N':>4} {'tree':>8} {'game states':>12} {'solver s':>9} {'process s':>10} "
-          f"{'median s':>9} {'peak MB':>8}")
+          f"{'median s':>9} {'cpu s':>7} {'peak MB':>8}")
     with tempfile.TemporaryDirectory() as folder:
-        paths = write_family(Path(folder), args.sizes)
+        paths = write_family(Path(folder), args.sizes, can_fail=args.can_fail)
         for n in args.sizes:
-            runs: dict[str, list[tuple[float, float, float]]] = {name: [] for name in names}
+            runs: dict[str, list[tuple[float, float, float, float]]] = {
+                name: [] for name in names}
             states: dict[str, object] = {}
             for _ in range(args.repeat):
                 for name in names:  # alternate, so drift hits both alike
                     env = dict(os.environ, PYTHONPATH=str(Path(trees[name]).resolve()))
-                    seconds, _, peak, code, text = run_measured(
+                    seconds, cpu, peak, code, text = run_measured(
                         [*pin, sys.executable, "-m", "assured", "synth", str(paths[n]),
                          "--json"], timeout=900, env=env)
                     if code != 0:
@@ -64,7 +69,7 @@ def main() -> None:
                         continue
                     summary = json.loads(text)
                     states[name] = summary["game_states"]
-                    runs[name].append((float(summary["seconds"]), seconds, peak))
+                    runs[name].append((float(summary["seconds"]), seconds, peak, cpu))
             for name in names:
                 if not runs[name]:
                     continue
@@ -72,8 +77,9 @@ def main() -> None:
                 whole = min(r[1] for r in runs[name])
                 median = statistics.median(r[1] for r in runs[name])
                 peak = max(r[2] for r in runs[name])
+                cpu = min(r[3] for r in runs[name])
                 print(f"{n:>4} {name:>8} {states[name]:>12,} {solver:>9.3f} {whole:>10.3f} "
-                      f"{median:>9.3f} {peak:>8.1f}")
+                      f"{median:>9.3f} {cpu:>7.3f} {peak:>8.1f}")
             if all(runs[name] for name in names):
                 a, b = names
                 best = [min(r[0] for r in runs[x]) for x in names]
