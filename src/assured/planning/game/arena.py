@@ -200,9 +200,9 @@ def build_game(
     controllable = env.controllable_mask
     code_space = env.num_states * num_q
     dense = code_space <= DENSE_CODE_LIMIT
-    # int32 ids when the state budget allows: the table is the game's largest array
-    id_type = np.int32 if max_states < 2**31 - 1 else np.int64
-    ids = np.full(code_space if dense else 0, -1, dtype=id_type)
+    # int32 ids (the table is the game's largest array): a dense table has at most
+    # DENSE_CODE_LIMIT codes, so fewer states than that
+    ids = np.full(code_space if dense else 0, -1, dtype=np.int32)
     lookup: dict[int, int] = {}
 
     first = env.initial * num_q
