@@ -36,12 +36,21 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from assured.planning.automata.lts import sorted_unique, sorted_unique_counts
+from assured.planning.automata.lts import sorted_unique
 from assured.planning.game.arena import Game
 
 IntArray = npt.NDArray[np.int64]
 BoolArray = npt.NDArray[np.bool_]
 UNRANKED = np.iinfo(np.int64).max
+
+
+def _gather(lo: IntArray, deg: IntArray, total: int) -> IntArray:
+    """Positions ``lo[i] .. lo[i] + deg[i] - 1`` for every ``i``, laid end to end (``total`` of
+    them). Array methods rather than numpy's function wrappers: the solver calls this once per
+    BFS layer, thousands of times on a large grid, mostly on small frontiers."""
+    ends = deg.cumsum()
+    positions: IntArray = (lo - ends + deg).repeat(deg) + np.arange(total)
+    return positions
 
 
 @dataclass(frozen=True, eq=False)
@@ -83,13 +92,12 @@ class Arena:
     def successors(self, states: IntArray) -> tuple[IntArray, IntArray]:
         """``(position in states, target)`` of every move out of ``states``."""
         lo = self.succ_offsets[states]
-        deg = self.succ_offsets[states + 1] - lo
+        deg = self.out_degree[states]
         total = int(deg.sum())
         if total == 0:
             return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
-        owner = np.repeat(np.arange(len(states)), deg)
-        starts = np.repeat(lo - np.cumsum(deg) + deg, deg)
-        return owner, self.succ_dst[starts + np.arange(total)]
+        owner = np.arange(len(states)).repeat(deg)
+        return owner, self.succ_dst[_gather(lo, deg, total)]
 
     def predecessors(self, states: IntArray) -> IntArray:
         """Sources of every move into ``states`` (with multiplicity)."""
@@ -98,8 +106,7 @@ class Arena:
         total = int(deg.sum())
         if total == 0:
             return np.zeros(0, dtype=np.int64)
-        starts = np.repeat(lo - np.cumsum(deg) + deg, deg)
-        return self.pred_src[starts + np.arange(total)]
+        return self.pred_src[_gather(lo, deg, total)]
 
     def cpre(self, target: BoolArray) -> BoolArray:
         """Controllable predecessor of ``target`` (see the module docstring)."""
@@ -274,22 +281,20 @@ def _attract_more(
     added = targets[~inside[targets]]
     inside[added] = True
     parts = [added]
-    layers = [np.zeros(len(added), dtype=np.int64)]
     frontier = targets
-    layer = 0
     while len(frontier):
-        layer += 1
         preds = arena.predecessors(frontier)
         preds = preds[~inside[preds]]
         if len(preds) == 0:
             break
-        unique, hits = sorted_unique_counts(preds)
-        counters[unique] -= hits
-        frontier = unique[counters[unique] <= 0]
+        # a large grid has thousands of small layers: as few numpy calls per layer as can be
+        # (an unbuffered subtraction with repeats instead of counting distinct predecessors)
+        np.subtract.at(counters, preds, 1)
+        frontier = sorted_unique(preds[counters[preds] <= 0])
         inside[frontier] = True
         parts.append(frontier)
-        layers.append(np.full(len(frontier), layer, dtype=np.int64))
-    return np.concatenate(parts), np.concatenate(layers)
+    sizes = np.fromiter(map(len, parts), dtype=np.int64, count=len(parts))
+    return np.concatenate(parts), np.repeat(np.arange(len(parts), dtype=np.int64), sizes)
 
 
 def _reach_back(
@@ -331,8 +336,8 @@ def _stay_or_reach(
         if len(preds) == 0:
             break
         on_env = env[preds]
-        controller, hits = sorted_unique_counts(preds[~on_env])
-        counts[controller] -= hits
+        controller = preds[~on_env]
+        np.subtract.at(counts, controller, 1)
         frontier = sorted_unique(
             np.concatenate([preds[on_env], controller[counts[controller] <= 0]]))
         marks[frontier] = False
