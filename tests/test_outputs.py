@@ -13,9 +13,17 @@ from pathlib import Path
 
 import pytest
 
+from assured import outputs as outputs_module
 from assured.enactor.observers import read_trace
 from assured.errors import InputError
-from assured.outputs import MANIFEST, OutputBusyError, OutputSet, read_manifest, write_atomic
+from assured.outputs import (
+    MANIFEST,
+    OutputBusyError,
+    OutputSet,
+    read_manifest,
+    staging_folder,
+    write_atomic,
+)
 
 ROOT = Path(__file__).resolve().parent.parent
 MISSION3 = ROOT / "missions" / "paper" / "mission3.yaml"
@@ -260,3 +268,128 @@ def test_a_write_error_while_committing_keeps_the_previous_set(
     else:
         pytest.fail("the commit never got through")
     assert "Mission 3" in json.loads((tmp_path / "controller.json").read_text())["mission"]
+
+
+# -- the switch from the old set to the new one is one step ----------------------------------------
+KILL_AT_STEP = ROOT / "tests" / "support" / "kill_at_step.py"
+
+
+def test_the_switch_exchanges_the_folder_and_keeps_what_is_not_the_commands(
+    tmp_path: Path,
+) -> None:
+    folder = tmp_path / "out"
+    with OutputSet(folder, "test", owned=("a.txt",)) as outputs:
+        outputs.write("a.txt", "first")
+        outputs.commit()
+    (folder / "notes.md").write_text("mine")
+    (folder / "frames").mkdir()
+    (folder / "frames" / "0001.jpg").write_bytes(b"jpeg")
+    before = folder.stat().st_ino
+    with OutputSet(folder, "test", owned=("a.txt",)) as outputs:
+        outputs.write("a.txt", "second")
+        outputs.commit()
+        assert folder.stat().st_ino != before  # a new folder, put in place in one rename
+        assert not staging_folder(folder).exists()  # the old one, removed
+        with pytest.raises(OutputBusyError):  # the lock went with the folder
+            OutputSet(folder, "other").__enter__()
+    assert (folder / "a.txt").read_text() == "second"
+    assert (folder / "notes.md").read_text() == "mine"
+    assert (folder / "frames" / "0001.jpg").read_bytes() == b"jpeg"
+    assert not list(folder.glob("*.partial*"))
+    complete_set(folder)
+
+
+def test_without_the_exchange_the_commit_renames_in_place(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The portable way (no renameat2, or a folder that is a mount point) gives the same sets."""
+    def unavailable(first: Path, second: Path) -> None:
+        raise outputs_module._NoExchange
+
+    monkeypatch.setattr(outputs_module, "exchange_folders", unavailable)
+    test_a_set_is_replaced_together_and_its_stale_files_go(tmp_path)
+    assert not staging_folder(tmp_path).exists()
+
+
+class KillAtStep:
+    """``kill_at_step.py`` on ``args`` into ``folder``: :meth:`kill_before` reruns the command
+    killed before one step of its commit, then checks the folder holds the set it held before or
+    a new complete one, never a mix (with ``same_output``, every rerun's set is the same one)."""
+
+    def __init__(self, folder: Path, args: list[str], owned: tuple[str, ...], *,
+                 same_output: bool) -> None:
+        self.folder, self.owned, self.same_output = folder, owned, same_output
+        self.sets = [complete_set(folder)] if read_manifest(folder) else []
+        self.driver = subprocess.Popen(
+            [sys.executable, str(KILL_AT_STEP), str(folder), *args], stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True,
+            env={**os.environ, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"})
+
+    def kill_before(self, step: int) -> dict[str, object]:
+        assert self.driver.stdin is not None and self.driver.stdout is not None
+        self.driver.stdin.write(f"{step}\n")
+        self.driver.stdin.flush()
+        report: dict[str, object] = json.loads(self.driver.stdout.readline())
+        manifest = old_or_new_set(self.folder, self.owned, [])
+        if not self.sets or manifest["files"] != self.sets[-1]["files"]:
+            self.sets.append(manifest)
+        if self.same_output:
+            assert len(self.sets) <= 2, "a set that is neither the old one nor the new one"
+        return report
+
+    def close(self) -> None:
+        if self.driver.stdin is not None:
+            self.driver.stdin.close()
+        try:
+            assert self.driver.wait(60) == 0
+        finally:
+            self.driver.kill()
+
+
+def test_synth_killed_at_every_step_of_the_switch(tmp_path: Path) -> None:
+    """SIGKILL before each file-system step of the commit in turn (every link of the staging
+    folder, the manifest, the exchange, the removal of the old set), until a rerun completes:
+    each time the old set or the new one, whole; a staging folder left behind is removed by the
+    next run, and the last run leaves the new set alone."""
+    folder = tmp_path / "out"
+    small = tmp_path / "small.yaml"
+    small.write_text(SMALL)
+    assert subprocess.run([*ASSURED, "synth", str(MISSION3), "-o", str(folder)],
+                          capture_output=True, timeout=120, check=False).returncode == 0
+    sweep = KillAtStep(folder, ["synth", str(small)], CONTROLLER_FILES, same_output=True)
+    try:
+        reports = []
+        while not reports or reports[-1]["killed"]:
+            assert len(reports) < 200, "the commit never completed"
+            reports.append(sweep.kill_before(len(reports) + 1))
+    finally:
+        sweep.close()
+    done = reports[-1]
+    assert done["code"] == 0 and len(reports) == done["steps"] + 1, reports  # every step
+    assert 0 < done["exchange"] < done["steps"]  # kills before and after the exchange  # type: ignore[operator]
+    assert len(sweep.sets) == 2  # the old set, then the new one
+    assert json.loads((folder / "controller.json").read_text())["mission"] == "two cells"
+    assert not staging_folder(folder).exists()
+
+
+def test_sim_killed_around_the_switch(tmp_path: Path) -> None:
+    """The same for ``sim``, at the first step of its commit and around the exchange (a run
+    costs a second or two): the folder always holds a whole set, its trace ending in the stop
+    record; a kill before the exchange keeps the killed run's partial trace beside it."""
+    small = tmp_path / "small.yaml"
+    small.write_text(SMALL)
+    folder = tmp_path / "out"
+    sweep = KillAtStep(folder, ["sim", str(small), "--rounds", "1"], SIM_FILES,
+                       same_output=False)
+    try:
+        done = sweep.kill_before(10**6)  # completes: the first set, and where the exchange is
+        assert not done["killed"] and done["code"] == 0, done
+        exchange = int(done["exchange"])  # type: ignore[call-overload]
+        for step in (1, exchange):
+            assert sweep.kill_before(step)["killed"]
+            assert (folder / "trace.partial.jsonl").exists()  # the killed run's, kept
+        assert sweep.kill_before(exchange + 1)["killed"]
+        assert not (folder / "trace.partial.jsonl").exists()  # the new set is in place
+    finally:
+        sweep.close()
+    assert len(sweep.sets) == 2

@@ -1,19 +1,29 @@
 """Output folders written safely: one run at a time, each file whole, the set replaced together.
 
-A command that writes into a folder (``synth -o``, ``sim -o``, ``run -o``) does it through an
-:class:`OutputSet`:
+The files a run leaves (the controller of ``synth``, the trace, plot and summary of ``sim`` and
+``run``) are what the paper's workflow hands on from the Synthesis Algorithm to the Enactor and
+from a run to its review; a command that writes into a folder (``synth -o``, ``sim -o``,
+``run -o``) does it through an :class:`OutputSet`:
 
 * the folder is locked (``fcntl.flock`` on ``.assured.lock`` in it) for the whole run; a second
   run into the same folder is refused at once with the holder's pid, instead of interleaving;
 * each new file is written beside its final name as ``STEM.partial.EXT`` (the trace streams there,
   flushed line by line, so it can be read while the run goes on and is whole after a crash);
-* :meth:`OutputSet.commit` renames every ``.partial`` file over its final name (``os.replace``,
-  atomic for each file), removes the files the command owns that this run did not write (the
-  controller of an earlier realizable synthesis, after an unrealizable one), and writes the
-  manifest ``.assured-run.json`` last, listing the folder's complete files with the size and
-  SHA-256 of each (files of other commands, ``synth`` and then ``sim`` in ``run``, are kept);
+* :meth:`OutputSet.commit` switches the folder from the previous set to the new one in one atomic
+  step: it builds the folder as it is to be in a staging folder beside it
+  (``.NAME.assured-staging``: hard links of every file it keeps, this run's files under their
+  final names, the manifest ``.assured-run.json`` listing the complete files with the size and
+  SHA-256 of each), then exchanges the two folders with ``renameat2(RENAME_EXCHANGE)`` and
+  removes the old one. The files the command owns that this run did not write (the controller of
+  an earlier realizable synthesis, after an unrealizable one) are not carried over; files of
+  other commands (``synth`` and then ``sim`` in ``run``) and of the user are;
+* where the exchange is not available (not Linux, a file system without it, a folder that is a
+  mount point or whose parent cannot be written), the commit renames file by file in the folder
+  instead, keeping each replaced file aside until the end so that a write error rolls back; a
+  kill *during those renames* can then leave a mix, which the missing manifest marks;
 * a run that never commits (killed, or failed before its outputs were complete) leaves the
-  previous run's set untouched, and its own partial files clearly named.
+  previous run's set untouched, and its own partial files clearly named; a staging folder left by
+  a kill is removed by the next run into the folder.
 
 A reader that wants to know what a folder holds reads the manifest; a file that is not listed
 there, or whose hash differs, is not part of the last complete run.
@@ -22,10 +32,13 @@ there, or whose hash differs, is not part of the last complete run.
 from __future__ import annotations
 
 import contextlib
+import ctypes
+import errno
 import fcntl
 import hashlib
 import json
 import os
+import shutil
 import time
 from collections.abc import Iterable
 from pathlib import Path
@@ -34,11 +47,21 @@ from typing import IO
 
 from assured.errors import InputError
 
-__all__ = ["MANIFEST", "OutputBusyError", "OutputSet", "read_manifest", "write_atomic"]
+__all__ = ["MANIFEST", "OutputBusyError", "OutputSet", "read_manifest", "staging_folder",
+           "write_atomic"]
 
 MANIFEST = ".assured-run.json"
 LOCK = ".assured.lock"
 PARTIAL = ".partial"
+STAGING = ".assured-staging"
+
+#: errors that say the atomic exchange cannot be done here (rather than that the disk is full):
+#: no renameat2 or no RENAME_EXCHANGE on this file system, no hard links, a parent folder that
+#: cannot be written, a folder that is a mount point
+_NO_EXCHANGE = frozenset({errno.ENOSYS, errno.EINVAL, errno.EOPNOTSUPP, errno.EXDEV,
+                          errno.EPERM, errno.EACCES, errno.EROFS, errno.EBUSY, errno.EMLINK})
+_AT_FDCWD = -100
+_RENAME_EXCHANGE = 2
 
 
 def _partial_name(name: str) -> str:
@@ -47,8 +70,39 @@ def _partial_name(name: str) -> str:
     return f"{stem}{PARTIAL}.{suffix}" if dot and stem else name + PARTIAL
 
 
+def staging_folder(folder: Path) -> Path:
+    """Where a commit into ``folder`` builds the new set (beside it, so on the same file system;
+    hidden; readers ignore it)."""
+    real = folder.resolve()
+    return real.with_name(f".{real.name}{STAGING}")
+
+
 class OutputBusyError(InputError):
     """Another run holds the output folder."""
+
+
+class _NoExchange(Exception):
+    """The folder cannot be switched in one step here (see ``_NO_EXCHANGE``)."""
+
+
+def exchange_folders(first: Path, second: Path) -> None:
+    """Swap two directory entries in one atomic step (Linux ``renameat2`` with
+    ``RENAME_EXCHANGE``, glibc >= 2.28): a reader sees one or the other, never neither.
+
+    Raises ``_NoExchange`` where that is not available, ``OSError`` for any other failure."""
+    try:
+        renameat2 = ctypes.CDLL(None, use_errno=True).renameat2
+    except (AttributeError, OSError):
+        raise _NoExchange from None
+    renameat2.argtypes = [ctypes.c_int, ctypes.c_char_p, ctypes.c_int, ctypes.c_char_p,
+                          ctypes.c_uint]
+    renameat2.restype = ctypes.c_int
+    if renameat2(_AT_FDCWD, os.fsencode(first), _AT_FDCWD, os.fsencode(second),
+                 _RENAME_EXCHANGE) != 0:
+        code = ctypes.get_errno()
+        if code in _NO_EXCHANGE:
+            raise _NoExchange
+        raise OSError(code, os.strerror(code), str(first), None, str(second))
 
 
 def write_atomic(path: Path, data: str | bytes) -> None:
@@ -74,6 +128,25 @@ def read_manifest(folder: Path) -> dict[str, object] | None:
     except (OSError, ValueError):
         return None
     return data if isinstance(data, dict) else None
+
+
+def _fingerprint(path: Path) -> dict[str, object]:
+    data = path.read_bytes()
+    return {"bytes": len(data), "sha256": hashlib.sha256(data).hexdigest()}
+
+
+def _sync_folder(folder: Path) -> None:
+    with contextlib.suppress(OSError):
+        handle = os.open(folder, os.O_RDONLY | os.O_DIRECTORY)
+        try:
+            os.fsync(handle)
+        finally:
+            os.close(handle)
+
+
+def _remove_tree(folder: Path) -> None:
+    if folder.is_dir() and not folder.is_symlink():
+        shutil.rmtree(folder, ignore_errors=True)
 
 
 class OutputSet:
@@ -108,6 +181,7 @@ class OutputSet:
         lock.write(f"pid {os.getpid()}, {self.command}")
         lock.flush()
         self._lock = lock
+        _remove_tree(staging_folder(self.folder))  # left by a run killed while committing
         return self
 
     def __exit__(
@@ -132,13 +206,85 @@ class OutputSet:
         return self.folder / name
 
     def commit(self, **facts: object) -> list[Path]:
-        """Put this run's files in place of the previous run's, then the manifest (last).
+        """Put this run's files in place of the previous run's, with the manifest, in one step.
 
-        A write error on the way (a full disk, a file system gone read-only) rolls back: each
-        file this commit replaced or removed is put back (it was kept beside its name as
-        ``.NAME.previous`` until the end), and so is the previous manifest; the error then says
-        the folder still holds the previous run."""
+        A write error on the way (a full disk, a file system gone read-only) leaves the folder
+        as it was; the error then says the folder still holds the previous run."""
         previous = read_manifest(self.folder)
+        try:
+            try:
+                files = self._commit_exchanged(previous, facts)
+            except _NoExchange:
+                files = self._commit_in_place(previous, facts)
+        except (OSError, InputError) as error:
+            reason = error.strerror if isinstance(error, OSError) else str(error)
+            raise InputError(f"cannot complete the outputs in {self.folder}: {reason}; the "
+                             "folder still holds the previous run's files (check the "
+                             "folder's permissions and free space)") from None
+        self.committed = True
+        return [self.folder / name for name in files]
+
+    def _manifest(self, previous: dict[str, object] | None, files: dict[str, dict[str, object]],
+                  facts: dict[str, object], present: Path) -> str:
+        """The manifest text: this run's files, and the files of other commands the previous
+        manifest listed that are still in ``present`` (the folder being built)."""
+        old = previous.get("files", {}) if previous else {}
+        kept: dict[str, object] = {}
+        if isinstance(old, dict):
+            kept = {name: entry for name, entry in old.items()
+                    if name not in files and name not in self.owned
+                    and (present / name).is_file()}
+        manifest = {"command": self.command, "finished": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+                    "files": {**kept, **files}, **facts}
+        return json.dumps(manifest, indent=1) + "\n"
+
+    def _commit_exchanged(self, previous: dict[str, object] | None,
+                          facts: dict[str, object]) -> dict[str, dict[str, object]]:
+        """The folder as it is to be, built beside it, then exchanged with it in one step."""
+        folder = self.folder.resolve()
+        staging = staging_folder(folder)
+        _remove_tree(staging)
+        mine = {_partial_name(name) for name in self._names}
+        skipped = mine | self.owned | set(self._names) | {MANIFEST}
+        try:
+            try:
+                staging.mkdir()
+                for entry in os.scandir(folder):
+                    name = entry.name
+                    if name in skipped or name.endswith(".tmp") or name.endswith(".previous"):
+                        continue  # this run's, replaced, or a crashed write's leftover
+                    if entry.is_symlink():
+                        os.symlink(os.readlink(entry.path), staging / name)
+                    elif entry.is_dir():
+                        shutil.copytree(entry.path, staging / name, symlinks=True,
+                                        copy_function=os.link)
+                    else:
+                        os.link(entry.path, staging / name)
+            except shutil.Error as error:
+                raise _NoExchange from error
+            except OSError as error:
+                if error.errno in _NO_EXCHANGE:
+                    raise _NoExchange from None
+                raise
+            files: dict[str, dict[str, object]] = {}
+            for name in self._names:
+                source = folder / _partial_name(name)
+                if source.exists():
+                    os.link(source, staging / name)
+                    files[name] = _fingerprint(staging / name)
+            write_atomic(staging / MANIFEST, self._manifest(previous, files, facts, staging))
+            shutil.copymode(folder, staging)
+            _sync_folder(staging)
+            exchange_folders(folder, staging)
+            _sync_folder(folder.parent)
+        finally:
+            _remove_tree(staging)  # the new set not used, or the old set after the exchange
+        return files
+
+    def _commit_in_place(self, previous: dict[str, object] | None,
+                         facts: dict[str, object]) -> dict[str, dict[str, object]]:
+        """File by file in the folder: each replaced file kept aside as ``.NAME.previous`` until
+        the manifest is written, and put back on a write error."""
         with contextlib.suppress(FileNotFoundError):
             (self.folder / MANIFEST).unlink()  # from here the folder is not a complete set
         moved: list[tuple[Path, Path | None]] = []  # (a file put in place, what it replaced)
@@ -159,34 +305,21 @@ class OutputSet:
                 target = self.folder / name
                 moved.append((target, set_aside(target)))
                 os.replace(source, target)
-                data = target.read_bytes()
-                files[name] = {"bytes": len(data), "sha256": hashlib.sha256(data).hexdigest()}
+                files[name] = _fingerprint(target)
             for name in sorted(self.owned - set(files)):  # stale: an earlier run's
                 stale = self.folder / name
                 if stale.exists():
                     moved.append((stale, set_aside(stale)))
-            kept: dict[str, object] = {}
-            old = previous.get("files", {}) if previous else {}
-            if isinstance(old, dict):
-                kept = {name: entry for name, entry in old.items()
-                        if name not in files and name not in self.owned
-                        and (self.folder / name).is_file()}
-            manifest = {"command": self.command,
-                        "finished": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
-                        "files": {**kept, **files}, **facts}
-            write_atomic(self.folder / MANIFEST, json.dumps(manifest, indent=1) + "\n")
-        except (OSError, InputError) as error:
+            write_atomic(self.folder / MANIFEST,
+                         self._manifest(previous, files, facts, self.folder))
+        except (OSError, InputError):
             self._roll_back(moved, previous)
-            reason = error.strerror if isinstance(error, OSError) else str(error)
-            raise InputError(f"cannot complete the outputs in {self.folder}: {reason}; the "
-                             "folder still holds the previous run's files (check the "
-                             "folder's permissions and free space)") from None
+            raise
         for _, backup in moved:
             if backup is not None:
                 with contextlib.suppress(OSError):
                     backup.unlink()
-        self.committed = True
-        return [self.folder / name for name in files]
+        return files
 
     def _roll_back(self, moved: list[tuple[Path, Path | None]],
                    previous: dict[str, object] | None) -> None:

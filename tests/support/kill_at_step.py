@@ -1,0 +1,107 @@
+"""Kill a real ``assured`` run with SIGKILL just before each file-system step of its output
+commit in turn, so that a test can look at the folder after each kill.
+
+``python kill_at_step.py FOLDER ARGS...`` runs ``assured ARGS...`` once into a scratch folder
+(so that every module the command imports is loaded), then reads step numbers from stdin, one a
+line: for each step N it forks a child that runs ``assured ARGS... -o FOLDER`` (its output
+discarded); the child counts the calls that change the file system (link, rename, replace,
+unlink, rmdir, mkdir, symlink and the folder exchange) made inside
+:meth:`~assured.outputs.OutputSet.commit` and sends itself SIGKILL just before the N-th. After
+each child the driver prints one JSON line: ``{"step": N, "killed": ..., "code": ...}``, and for
+a child that completed the number of steps its commit took and which one was the exchange.
+The kill is the real signal on a real process
+(nothing in the code under test is replaced): only the moment is chosen, as no timer can hit a
+window of microseconds.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import gc
+import io
+import json
+import os
+import signal
+import sys
+import tempfile
+from collections.abc import Callable
+from typing import Any
+
+from assured import outputs
+from assured.cli import app_for
+
+STEPS = ("link", "replace", "rename", "unlink", "rmdir", "mkdir", "symlink")
+
+
+def run_child(kill_at: int, args: list[str], report: int) -> None:
+    """In the child: count the commit's steps, SIGKILL before step ``kill_at``."""
+    counted = {"inside": False, "count": 0, "exchange": 0}
+
+    def counting(real: Callable[..., Any], label: str) -> Callable[..., Any]:
+        def call(*positional: Any, **named: Any) -> Any:
+            if counted["inside"]:
+                counted["count"] += 1
+                if counted["count"] == kill_at:
+                    os.kill(os.getpid(), signal.SIGKILL)
+                if label == "exchange":
+                    counted["exchange"] = counted["count"]
+            return real(*positional, **named)
+        return call
+
+    for name in STEPS:
+        setattr(os, name, counting(getattr(os, name), name))
+    outputs.exchange_folders = counting(outputs.exchange_folders, "exchange")  # type: ignore[assignment]
+    real_commit = outputs.OutputSet.commit
+
+    def commit(self: outputs.OutputSet, **facts: object) -> list[Any]:
+        counted["inside"] = True
+        try:
+            return real_commit(self, **facts)
+        finally:
+            counted["inside"] = False
+            os.write(report, json.dumps({"steps": counted["count"],
+                                         "exchange": counted["exchange"]}).encode())
+
+    outputs.OutputSet.commit = commit  # type: ignore[method-assign]
+    gc.disable()  # as the entry point does for a one-shot command
+    code = 0
+    try:
+        app_for(args)(args, prog_name="assured")
+    except SystemExit as done:
+        code = done.code if isinstance(done.code, int) else 1
+    except Exception:
+        code = 70
+    os._exit(code)
+
+
+def run(args: list[str]) -> None:
+    with contextlib.suppress(SystemExit):
+        app_for(args)(args, prog_name="assured")
+
+
+def main() -> None:
+    folder, command = sys.argv[1], sys.argv[2:]
+    with tempfile.TemporaryDirectory() as scratch, contextlib.redirect_stdout(io.StringIO()):
+        run([*command, "-o", scratch])
+    args = [*command, "-o", folder]
+    for line in sys.stdin:
+        step = int(line)
+        read_end, write_end = os.pipe()
+        child = os.fork()
+        if child == 0:
+            os.close(read_end)
+            quiet = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(quiet, 1)
+            os.dup2(quiet, 2)
+            run_child(step, args, write_end)
+        os.close(write_end)
+        _, status = os.waitpid(child, 0)
+        with os.fdopen(read_end, "rb") as pipe:
+            counts = json.loads(pipe.read() or b"{}")
+        killed = os.WIFSIGNALED(status) and os.WTERMSIG(status) == signal.SIGKILL
+        code = os.WEXITSTATUS(status) if os.WIFEXITED(status) else None
+        print(json.dumps({"step": step, "killed": killed, "code": code, **counts}), flush=True)
+
+
+if __name__ == "__main__":
+    main()
