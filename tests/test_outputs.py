@@ -5,6 +5,8 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import re
+import shutil
 import signal
 import subprocess
 import sys
@@ -393,3 +395,61 @@ def test_sim_killed_around_the_switch(tmp_path: Path) -> None:
     finally:
         sweep.close()
     assert len(sweep.sets) == 2
+
+
+# -- a full disk, for real -------------------------------------------------------------------------
+SMALL_DISK = ROOT / "tests" / "support" / "small_disk.py"
+
+
+def on_small_disk(tmp_path: Path, size: str, scenario: list[dict[str, object]]
+                  ) -> tuple[Path, list[dict[str, object]]]:
+    """Run ``scenario`` (see ``small_disk.py``) on a tmpfs of ``size`` in a private mount
+    namespace; skipped where this machine allows no such namespace."""
+    unshare = shutil.which("unshare")
+    if unshare is None:
+        pytest.skip("no unshare(1): a size-limited file system cannot be mounted here")
+    probe = subprocess.run([unshare, "--mount", "--map-root-user", "mount", "-t", "tmpfs",
+                            "-o", "size=64k", "probe", str(tmp_path)],
+                           capture_output=True, timeout=30, check=False)
+    if probe.returncode != 0:
+        pytest.skip("this machine allows no private mount (the injected write errors above "
+                    "cover the same steps)")
+    mount, result = tmp_path / "disk", tmp_path / "result"
+    mount.mkdir()
+    result.mkdir()
+    done = subprocess.run([unshare, "--mount", "--map-root-user", sys.executable,
+                           str(SMALL_DISK), size, str(mount), str(result), json.dumps(scenario)],
+                          capture_output=True, text=True, timeout=600, check=False)
+    assert done.returncode == 0, done.stderr
+    return result, json.loads((result / "report.json").read_text())
+
+
+def test_a_full_disk_keeps_the_previous_set(tmp_path: Path) -> None:
+    """On a 1 MB tmpfs: a synth and a sim complete; the disk is filled but for a few kilobytes
+    (for sim, a part of its trace, so the trace fails mid-run); each rerun fails with exit 2 and
+    the message, and each folder still holds its previous set, whole; once space is freed, a
+    rerun completes."""
+    small = tmp_path / "small.yaml"
+    small.write_text(SMALL)
+    sim = ["sim", str(small), "--rounds", "1"]
+    result, report = on_small_disk(tmp_path, "1m", [
+        {"run": ["synth", str(MISSION3), "-o", "synth"]},
+        {"run": [*sim, "-o", "sim"]},
+        {"fill_leaving_bytes": 4096},
+        {"run": ["synth", str(MISSION1), "-o", "synth"]},
+        {"fill_leaving_bytes": 65536},  # room for a part of the trace: it fails mid-run
+        {"run": [*sim, "--seed", "2", "-o", "sim"]},
+        {"free": True},
+        {"run": ["synth", str(MISSION1), "-o", "synth-again"]},
+    ])
+    assert [run["code"] for run in report[:2]] == [0, 0], report
+    for run in report[2:4]:
+        assert run["code"] == 2, run
+        assert "No space left on device" in run["stderr"] and "Traceback" not in run["stderr"]
+    assert re.search(r"trace log .* \(after [1-9]\d* lines\)", report[3]["stderr"]), report[3]
+    assert report[4]["code"] == 0, report[4]
+    controller = json.loads((result / "synth" / "controller.json").read_text())
+    assert "Mission 3" in controller["mission"]
+    old_or_new_set(result / "synth", CONTROLLER_FILES, [])
+    assert complete_set(result / "sim")["status"] == "completed"
+    old_or_new_set(result / "sim", SIM_FILES, [])

@@ -31,6 +31,7 @@ from collections.abc import Callable, Collection, Mapping
 from dataclasses import dataclass, field, fields
 from typing import Any, ClassVar
 
+from assured.errors import InputError
 from assured.faults import RuntimeFault
 
 __all__ = [
@@ -403,6 +404,9 @@ class Subscription:
             try:
                 self.handler(message)
                 self.delivered += 1
+            except InputError as error:  # a user's condition (a full disk): its owner says it
+                self.failures += 1
+                _log.info("subscriber %s stopped: %s", self.name, error)
             except Exception:
                 self.failures += 1
                 _log.exception("subscriber %s failed on a %s message", self.name, message.kind)

@@ -11,6 +11,7 @@ see :class:`assured.telemetry.Subscription`), so a slow one never delays the rob
 
 from __future__ import annotations
 
+import contextlib
 import json
 import logging
 import math
@@ -301,14 +302,28 @@ class TraceLog(QuietObserver):
                 "give a path in a writable directory"
             ) from None
         self.lines = 0
+        #: why the log stopped being written (a full disk), or None while it is whole
+        self.failure: str | None = None
         self.write(TraceHeader(math.nan, SCHEMA_VERSION, note=note).to_record())
 
     def write(self, record: Mapping[str, object]) -> None:
-        """Append one record (a JSON object) as a line and flush it."""
+        """Append one record (a JSON object) as a line and flush it.
+
+        A write error (a full disk) closes the log, keeps the reason in :attr:`failure` and
+        raises :class:`~assured.errors.InputError`: the lines before it stay whole."""
         if self._file is None:
             raise ValueError(f"trace log {self.path} is closed")
-        self._file.write(json.dumps(record, separators=(",", ":")) + "\n")
-        self._file.flush()
+        try:
+            self._file.write(json.dumps(record, separators=(",", ":")) + "\n")
+            self._file.flush()
+        except OSError as error:
+            self.failure = (f"cannot write the trace log {self.path}: {error.strerror} (after "
+                            f"{self.lines} lines); free space on its file system or give "
+                            "another output folder")
+            with contextlib.suppress(OSError):
+                self._file.close()
+            self._file = None
+            raise InputError(self.failure) from None
         self.lines += 1
 
     def record(self, message: Message) -> None:

@@ -352,6 +352,8 @@ class Rig:
                            "run; what it had not taken is lost", self.settings.drain_timeout_s)
             if self.trace is not None:
                 self.trace.close()
+                if self.trace.failure is not None:  # the motors are stopped by now
+                    raise InputError(self.trace.failure)
 
     # -- running -----------------------------------------------------------------------------
     @property
