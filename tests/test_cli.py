@@ -273,7 +273,7 @@ def test_version_and_short_help() -> None:
 def test_a_game_too_large_has_its_own_exit_code() -> None:
     code, _, stderr = invoke("synth", str(PAPER / "mission3.yaml"), "--max-states", "10")
     assert code == 4
-    assert "more than 10 states" in stderr and "Traceback" not in stderr
+    assert "state budget of 10" in stderr and "Traceback" not in stderr
 
 
 def test_explain_on_a_realizable_mission_says_so_and_exits_0() -> None:

@@ -32,6 +32,7 @@ from assured.planning.automata.automaton import (
     fluent_monitor,
 )
 from assured.planning.automata.lts import LTS, sorted_unique
+from assured.planning.game.estimate import check_game_size
 from assured.planning.game.problem import ControlProblem
 from assured.planning.logic.formula import (
     Const,
@@ -193,6 +194,7 @@ def build_game(
     ]
     joint = fold_monitors(monitors, env.actions)
     num_q = joint.num_states
+    check_game_size(env, monitors, num_q, max_states)  # before the arrays are allocated
     offsets, env_act, env_dst = env.csr
     degree = np.diff(offsets)
     action_class = joint.action_class
