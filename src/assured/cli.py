@@ -180,19 +180,20 @@ def main_options(
 
 
 @contextmanager
-def progress_display(enabled: bool) -> Iterator[Callable[[str, int], None] | None]:
-    """A rich progress line on stderr for long runs (only on a terminal, and never with --json)."""
-    if not enabled or not err.is_terminal:
+def progress_display(enabled: bool, what: str = "synthesis"
+                     ) -> Iterator[Callable[[str, int], None] | None]:
+    """A progress line on stderr for long work (:class:`~assured.progress.ProgressLine`): only
+    on a terminal, never with --json, and drawn once the work has lasted a second."""
+    if not enabled or not sys.stderr.isatty():
         yield None
         return
-    with err.status("synthesising...") as status:
-        began = time.perf_counter()
+    from assured.progress import ProgressLine
 
-        def update(stage: str, count: int) -> None:
-            what = "game states" if stage in ("game", "directed") else "fixpoint iterations"
-            status.update(f"{stage}: {count:,} {what} ({time.perf_counter() - began:.1f} s)")
-
-        yield update
+    line = ProgressLine(sys.stderr, what, delay_s=config.PROGRESS_DELAY_S)
+    try:
+        yield line
+    finally:
+        line.close()
 
 
 MissionArg = Annotated[Path, typer.Argument(help="Mission file (.yaml).", show_default=False)]
@@ -219,14 +220,15 @@ PortOpt = Annotated[int, typer.Option("--port", parser=checked.PORT,
 ONE_SHOT = frozenset({"synth", "check", "export", "show", "explain"})
 
 
-def load_problem(path: Path, max_states: int = config.MAX_GAME_STATES
+def load_problem(path: Path, max_states: int = config.MAX_GAME_STATES,
+                 progress: Callable[[str, int], None] | None = None,
                  ) -> tuple[str, ControlProblem]:
     """The control problem of a YAML mission, or of an FSP file's controller definition (its
     processes and their composition bounded by ``max_states``)."""
     if file_is_fsp(path, FSP_SUFFIXES):  # by content: MTSA users name files as they like
         from assured.planning.fsp import load_fsp
 
-        model = load_fsp(path, max_states=max_states)
+        model = load_fsp(path, max_states=max_states, progress=progress)
         problem = model.control_problem()
         for warning in model.warnings:  # what MTSA also reads with a warning
             err.print(warning, markup=False)
@@ -301,8 +303,8 @@ def synth(
                     max_states=max_states,
                 )
         else:
-            name, problem = load_problem(mission, max_states)
             with progress_display(not as_json) as progress:
+                name, problem = load_problem(mission, max_states, progress)
                 result = synthesize(
                     problem, minimise_controller=not no_minimise, progress=progress,
                     max_states=max_states,
@@ -417,12 +419,13 @@ def check(
     from assured.planning.checker.check import check_controller
 
     with clean_errors():
-        _, problem = load_problem(mission, max(max_states, config.MAX_GAME_STATES))
-        lts, kind = read_controller_file(
-            controller, controllable=problem.environment.controllable,
-            alphabet=problem.environment.actions,
-        )
-        report = check_controller(problem, lts, max_states=max_states)
+        with progress_display(not as_json, "checking") as progress:
+            _, problem = load_problem(mission, max(max_states, config.MAX_GAME_STATES), progress)
+            lts, kind = read_controller_file(
+                controller, controllable=problem.environment.controllable,
+                alphabet=problem.environment.actions,
+            )
+            report = check_controller(problem, lts, max_states=max_states, progress=progress)
         if as_json:
             print(json.dumps({
                 "ok": report.ok,
@@ -514,7 +517,8 @@ def explain(
                 out.print(f"{loaded.name}: realizable, nothing to explain (assured synth "
                           "writes its controller)", markup=False)
             return
-        explanation = explain_mission(loaded, max_states=max_states)
+        with progress_display(not as_json, "explanation") as progress:
+            explanation = explain_mission(loaded, max_states=max_states, progress=progress)
         files = []
         if png is not None:
             files.append(str(draw_explanation(loaded, explanation, png)))

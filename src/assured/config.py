@@ -27,6 +27,10 @@ MAX_GAME_STATES: Final = 20_000_000
 #: Whether ``assured synth`` explores the composition on the fly (directed synthesis of a
 #: non-blocking controller, ``--directed``) rather than building the whole reachable game.
 SYNTH_DIRECTED: Final = False
+#: Long work (synthesis, checking, explanation, FSP composition) shows a progress line on a
+#: terminal's stderr once it has lasted this long, and redraws it at most this often.
+PROGRESS_DELAY_S: Final = 1.0
+PROGRESS_REDRAW_S: Final = 0.1
 #: Largest closed loop (environment x controller) the independent checker explores.
 MAX_CLOSED_LOOP_STATES: Final = 5_000_000
 

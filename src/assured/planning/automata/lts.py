@@ -525,7 +525,8 @@ def _marked(size: int, positions: list[int]) -> npt.NDArray[np.bool_]:
 
 
 def compose(components: Sequence[LTS], *, name: str | None = None,
-            max_states: int = config.MAX_GAME_STATES) -> LTS:
+            max_states: int = config.MAX_GAME_STATES,
+            progress: Callable[[str, int], None] | None = None) -> LTS:
     """Parallel composition of several LTSs.
 
     Left to right with :func:`parallel` while every intermediate product stays within
@@ -535,7 +536,8 @@ def compose(components: Sequence[LTS], *, name: str | None = None,
     components are explored at once (:func:`compose_reachable`), whose memory follows the
     reachable product of all of them; when their tuples of states do not fit in 62 bits the
     chain goes on instead. All give the same LTS up to the numbering of its states. More than
-    ``max_states`` states reached: :class:`GameTooLargeError`.
+    ``max_states`` states reached: :class:`GameTooLargeError`. ``progress("compose", states)``
+    is told the size of the product after each component, when given.
     """
     if not components:
         raise InputError("nothing to compose: give at least one LTS")
@@ -553,6 +555,8 @@ def compose(components: Sequence[LTS], *, name: str | None = None,
                 result = compose_reachable(rest, max_states=max_states)
                 break
             result = parallel(result, components[position], max_states=max_states)
+        if progress is not None:
+            progress("compose", result.num_states)
     return result.with_name(name) if name else result
 
 

@@ -29,7 +29,7 @@ from __future__ import annotations
 
 import time
 from collections import deque
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -221,7 +221,8 @@ class _StateCodec:
 
 # -- the checker --------------------------------------------------------------------------------
 def check_controller(problem: ControlProblem, controller: LTS, *,
-                     max_states: int = config.MAX_CLOSED_LOOP_STATES) -> CheckReport:
+                     max_states: int = config.MAX_CLOSED_LOOP_STATES,
+                     progress: Callable[[str, int], None] | None = None) -> CheckReport:
     """Check that ``controller`` solves ``problem`` by exploring the closed loop explicitly.
 
     Algorithm
@@ -426,6 +427,8 @@ def check_controller(problem: ControlProblem, controller: LTS, *,
                 f"{max_states} reachable states (reached at BFS depth {level}); raise --max-states "
                 "or check a smaller problem"
             )
+        if progress is not None:
+            progress("check", count)
         rows = fresh[first_row[discovery]]
         edge_src.append(source)
         edge_dst.append(target)

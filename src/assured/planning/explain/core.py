@@ -9,7 +9,7 @@ assumptions, and the parts of the problem that belong to no entry, are kept in e
 from __future__ import annotations
 
 import time
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -105,7 +105,8 @@ def _subproblem(
     )
 
 
-def find_core(problem: ControlProblem, *, max_states: int = config.MAX_GAME_STATES) -> Core:
+def find_core(problem: ControlProblem, *, max_states: int = config.MAX_GAME_STATES,
+              progress: Callable[[str, int], None] | None = None) -> Core:
     """A minimal unrealizable core of ``problem``'s mission entries, by linear deletion.
 
     Algorithm: check the whole problem (it must be unrealizable) and the environment alone
@@ -134,6 +135,8 @@ def find_core(problem: ControlProblem, *, max_states: int = config.MAX_GAME_STAT
         if found is None:
             sub = _subproblem(problem, assumed, [entries[i] for i in sorted(key)])
             found = memo[key] = synthesize(sub, minimise_controller=False, max_states=max_states)
+            if progress is not None:
+                progress("core", len(memo))
         return found
 
     everything = list(range(len(entries)))

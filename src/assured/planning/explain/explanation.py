@@ -23,7 +23,7 @@ from __future__ import annotations
 import re
 import textwrap
 import time
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -131,7 +131,8 @@ def _wrapped(text: str, first: str, rest: str | None = None) -> list[str]:
 # explain
 # ==================================================================================================
 def explain(
-    subject: Mission | ControlProblem, *, max_states: int = config.MAX_GAME_STATES
+    subject: Mission | ControlProblem, *, max_states: int = config.MAX_GAME_STATES,
+    progress: Callable[[str, int], None] | None = None,
 ) -> Explanation:
     """Explain why ``subject`` has no controller: its core, the environment's play, the causes.
 
@@ -157,7 +158,7 @@ def explain(
             "assured.planning.explain.nonblocking.explain_blocking"
         )
     began = time.perf_counter()
-    core = find_core(problem, max_states=max_states)
+    core = find_core(problem, max_states=max_states, progress=progress)
     solution = core.result.solution
     assert isinstance(solution, Solution)  # a GR(1) problem has a GR(1) solution
     strategy = counterstrategy(core.result.game, solution)

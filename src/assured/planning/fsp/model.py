@@ -37,7 +37,7 @@ to do with it (:attr:`ControllerDefinition.kind`).
 from __future__ import annotations
 
 import re
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
@@ -116,12 +116,13 @@ class FspModel:
     """
 
     def __init__(self, program: n.Program, *, max_states: int = config.MAX_GAME_STATES,
-                 max_expansion: int = MAX_EXPANSION) -> None:
+                 max_expansion: int = MAX_EXPANSION,
+                 progress: Callable[[str, int], None] | None = None) -> None:
         self.program = program
         self.context = Context(program, max_expansion=max_expansion)
         self.formulas = FormulaBuilder(self.context)
         self.compiler = ProcessCompiler(self.context, self.formulas, max_states=max_states,
-                                        controller=self._synthesised)
+                                        controller=self._synthesised, progress=progress)
         self._controllers: dict[str, LTS] = {}
         self._check_declarations()
 
@@ -561,7 +562,8 @@ def _plant_name(plant: n.ParList | n.ParReference) -> str:
 
 
 def parse_fsp(text: str, source: str = "<fsp>", *, max_states: int = config.MAX_GAME_STATES,
-              max_expansion: int = MAX_EXPANSION) -> FspModel:
+              max_expansion: int = MAX_EXPANSION,
+              progress: Callable[[str, int], None] | None = None) -> FspModel:
     """Read FSP text; ``source`` names it in error messages.
 
     ``max_states`` bounds every sequential process, ``max_expansion`` every range, label and set.
@@ -569,10 +571,11 @@ def parse_fsp(text: str, source: str = "<fsp>", *, max_states: int = config.MAX_
     the supported subset.
     """
     return FspModel(parse_program(text, source), max_states=max_states,
-                    max_expansion=max_expansion)
+                    max_expansion=max_expansion, progress=progress)
 
 
-def load_fsp(path: str | Path, **limits: int) -> FspModel:
+def load_fsp(path: str | Path, *, progress: Callable[[str, int], None] | None = None,
+             **limits: int) -> FspModel:
     """Read an FSP file (``.lts`` or ``.fsp``); see :func:`parse_fsp`."""
     file = Path(path)
-    return parse_fsp(read_text(file, "FSP file"), str(file), **limits)
+    return parse_fsp(read_text(file, "FSP file"), str(file), progress=progress, **limits)

@@ -191,7 +191,8 @@ def composition_order(machines: Sequence[Machine]) -> list[Machine]:
 
 
 def compose_machines(machines: Sequence[Machine], name: str, *,
-                     max_states: int = config.MAX_GAME_STATES) -> Machine:
+                     max_states: int = config.MAX_GAME_STATES,
+                     progress: Callable[[str, int], None] | None = None) -> Machine:
     """``M1 || M2 || ...`` with FSP's ERROR propagation (:func:`lts.compose` underneath),
     in the order of :func:`composition_order`; more than ``max_states`` reachable states is a
     :class:`~assured.errors.GameTooLargeError`."""
@@ -199,7 +200,7 @@ def compose_machines(machines: Sequence[Machine], name: str, *,
         only = machines[0]
         return Machine(only.lts.with_name(name), only.error)
     marked = [mark(m, str(k)) for k, m in enumerate(composition_order(machines))]
-    return unmark(compose(marked, name=name, max_states=max_states))
+    return unmark(compose(marked, name=name, max_states=max_states, progress=progress))
 
 
 def rename(machine: Machine, mapping: Callable[[str], Sequence[str]]) -> Machine:
@@ -769,10 +770,12 @@ class ProcessCompiler:
     """Compiles any process of a program by name and arguments (memoised)."""
 
     def __init__(self, context: Context, formulas: FormulaBuilder, *, max_states: int,
-                 controller: Callable[[str], LTS] | None = None) -> None:
+                 controller: Callable[[str], LTS] | None = None,
+                 progress: Callable[[str, int], None] | None = None) -> None:
         self.ctx = context
         self.formulas = formulas
         self.max_states = max_states
+        self.progress = progress
         self.controller = controller
         self._cache: dict[tuple[str, tuple[int, ...]], Machine] = {}
         self._busy: set[tuple[str, tuple[int, ...]]] = set()
@@ -840,7 +843,7 @@ class ProcessCompiler:
                 machine = complete_property(machine, definition.name, definition.where, ctx)
         else:
             machine = compose_machines(self.items(definition.body, scope), definition.name,
-                                       max_states=self.max_states)
+                                       max_states=self.max_states, progress=self.progress)
         machine = self.transform(machine, definition.relabel, definition.hiding, scope)
         if "deterministic" in definition.modifiers:
             machine = determinise(machine)
@@ -954,7 +957,7 @@ class ProcessCompiler:
             base = parts[0]
         else:
             base = compose_machines(parts, "(" + "||".join(m.lts.name for m in parts) + ")",
-                                    max_states=self.max_states)
+                                    max_states=self.max_states, progress=self.progress)
         base = self.transform(base, item.relabel, item.hiding, scope)
         if isinstance(item.prefix, n.LabelPrefix):
             result = []
