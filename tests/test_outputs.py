@@ -12,6 +12,7 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -327,11 +328,11 @@ class KillAtStep:
             stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True,
             env={**os.environ, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"})
 
-    def kill_before(self, step: int) -> dict[str, object]:
+    def kill_before(self, step: int, stop: str = "KILL") -> dict[str, Any]:
         assert self.driver.stdin is not None and self.driver.stdout is not None
-        self.driver.stdin.write(f"{step}\n")
+        self.driver.stdin.write(f"{step} {stop}\n")
         self.driver.stdin.flush()
-        report: dict[str, object] = json.loads(self.driver.stdout.readline())
+        report: dict[str, Any] = json.loads(self.driver.stdout.readline())
         manifest = old_or_new_set(self.folder, self.owned, [])
         if not self.sets or manifest["files"] != self.sets[-1]["files"]:
             self.sets.append(manifest)
@@ -360,7 +361,7 @@ def test_synth_killed_at_every_step_of_the_switch(tmp_path: Path) -> None:
                           capture_output=True, timeout=120, check=False).returncode == 0
     sweep = KillAtStep(folder, ["synth", str(small)], CONTROLLER_FILES, same_output=True)
     try:
-        reports = []
+        reports: list[dict[str, Any]] = []
         while not reports or reports[-1]["killed"]:
             assert len(reports) < 200, "the commit never completed"
             reports.append(sweep.kill_before(len(reports) + 1))
@@ -368,10 +369,33 @@ def test_synth_killed_at_every_step_of_the_switch(tmp_path: Path) -> None:
         sweep.close()
     done = reports[-1]
     assert done["code"] == 0 and len(reports) == done["steps"] + 1, reports  # every step
-    assert 0 < done["exchange"] < done["steps"]  # kills before and after the exchange  # type: ignore[operator]
+    assert 0 < done["exchange"] < done["steps"]  # kills before and after the exchange
     assert len(sweep.sets) == 2  # the old set, then the new one
     assert json.loads((folder / "controller.json").read_text())["mission"] == "two cells"
     assert not staging_folder(folder).exists()
+
+
+def test_synth_interrupted_at_every_step_of_the_switch(tmp_path: Path) -> None:
+    """SIGINT before each step of the commit in turn: the interrupt waits until the switch is
+    done, so each time the new set is in place, no staging folder is left, and the command ends
+    as interrupted (exit 130)."""
+    folder = tmp_path / "out"
+    small = tmp_path / "small.yaml"
+    small.write_text(SMALL)
+    assert subprocess.run([*ASSURED, "synth", str(MISSION3), "-o", str(folder)],
+                          capture_output=True, timeout=120, check=False).returncode == 0
+    sweep = KillAtStep(folder, ["synth", str(small)], CONTROLLER_FILES, same_output=True)
+    try:
+        reports: list[dict[str, Any]] = []
+        while not reports or reports[-1]["signalled"]:
+            assert len(reports) < 200, "the commit never completed"
+            reports.append(sweep.kill_before(len(reports) + 1, "INT"))
+            assert reports[-1]["code"] == (130 if reports[-1]["signalled"] else 0), reports
+            assert json.loads((folder / "controller.json").read_text())["mission"] == "two cells"
+            assert not staging_folder(folder).exists(), reports[-1]
+    finally:
+        sweep.close()
+    assert len(reports) == reports[-1]["steps"] + 1 and len(sweep.sets) == 2, reports
 
 
 def test_sim_killed_around_the_switch(tmp_path: Path) -> None:
@@ -386,7 +410,7 @@ def test_sim_killed_around_the_switch(tmp_path: Path) -> None:
     try:
         done = sweep.kill_before(10**6)  # completes: the first set, and where the exchange is
         assert not done["killed"] and done["code"] == 0, done
-        exchange = int(done["exchange"])  # type: ignore[call-overload]
+        exchange = int(done["exchange"])
         for step in (1, exchange):
             assert sweep.kill_before(step)["killed"]
             assert (folder / "trace.partial.jsonl").exists()  # the killed run's, kept
@@ -402,7 +426,7 @@ SMALL_DISK = ROOT / "tests" / "support" / "small_disk.py"
 
 
 def on_small_disk(tmp_path: Path, size: str, scenario: list[dict[str, object]]
-                  ) -> tuple[Path, list[dict[str, object]]]:
+                  ) -> tuple[Path, list[dict[str, Any]]]:
     """Run ``scenario`` (see ``small_disk.py``) on a tmpfs of ``size`` in a private mount
     namespace; skipped where this machine allows no such namespace."""
     unshare = shutil.which("unshare")

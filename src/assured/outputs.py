@@ -21,9 +21,10 @@ from a run to its review; a command that writes into a folder (``synth -o``, ``s
   mount point or whose parent cannot be written), the commit renames file by file in the folder
   instead, keeping each replaced file aside until the end so that a write error rolls back; a
   kill *during those renames* can then leave a mix, which the missing manifest marks;
-* a run that never commits (killed, or failed before its outputs were complete) leaves the
-  previous run's set untouched, and its own partial files clearly named; a staging folder left by
-  a kill is removed by the next run into the folder.
+* an interrupt (SIGINT, SIGTERM) during the commit waits the few milliseconds until the switch
+  is done; a run that never commits (killed, or failed before its outputs were complete) leaves
+  the previous run's set untouched, and its own partial files clearly named; a staging folder
+  left by a SIGKILL is removed by the next run into the folder.
 
 A reader that wants to know what a folder holds reads the manifest; a file that is not listed
 there, or whose hash differs, is not part of the last complete run.
@@ -39,8 +40,10 @@ import hashlib
 import json
 import os
 import shutil
+import signal
+import threading
 import time
-from collections.abc import Iterable
+from collections.abc import Iterable, Iterator
 from pathlib import Path
 from types import TracebackType
 from typing import IO
@@ -149,6 +152,30 @@ def _remove_tree(folder: Path) -> None:
         shutil.rmtree(folder, ignore_errors=True)
 
 
+@contextlib.contextmanager
+def _signals_deferred() -> Iterator[None]:
+    """SIGINT and SIGTERM received inside the block take effect when it ends.
+
+    The commit lasts milliseconds; an interrupt in its middle would leave a staging folder
+    behind (or, renaming in place, a mix), so it is held until the switch is done and then acts
+    as it would have (KeyboardInterrupt, or the termination). Only the main thread can set
+    handlers; elsewhere the block runs as it is."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    received: list[int] = []
+    held = (signal.SIGINT, signal.SIGTERM)
+    previous = {number: signal.signal(number, lambda number, _: received.append(number))
+                for number in held}
+    try:
+        yield
+    finally:
+        for number, handler in previous.items():
+            signal.signal(number, handler)
+        for caught in dict.fromkeys(received):
+            signal.raise_signal(caught)
+
+
 class OutputSet:
     """The files one run writes into ``folder`` (see the module docstring)."""
 
@@ -212,10 +239,11 @@ class OutputSet:
         as it was; the error then says the folder still holds the previous run."""
         previous = read_manifest(self.folder)
         try:
-            try:
-                files = self._commit_exchanged(previous, facts)
-            except _NoExchange:
-                files = self._commit_in_place(previous, facts)
+            with _signals_deferred():
+                try:
+                    files = self._commit_exchanged(previous, facts)
+                except _NoExchange:
+                    files = self._commit_in_place(previous, facts)
         except (OSError, InputError) as error:
             reason = error.strerror if isinstance(error, OSError) else str(error)
             raise InputError(f"cannot complete the outputs in {self.folder}: {reason}; the "
