@@ -285,6 +285,7 @@ def test_the_switch_exchanges_the_folder_and_keeps_what_is_not_the_commands(
         outputs.write("a.txt", "first")
         outputs.commit()
     (folder / "notes.md").write_text("mine")
+    (folder / "draft.tmp").write_text("mine too")  # not a leftover of ours, whatever its name
     (folder / "frames").mkdir()
     (folder / "frames" / "0001.jpg").write_bytes(b"jpeg")
     before = folder.stat().st_ino
@@ -297,6 +298,7 @@ def test_the_switch_exchanges_the_folder_and_keeps_what_is_not_the_commands(
             OutputSet(folder, "other").__enter__()
     assert (folder / "a.txt").read_text() == "second"
     assert (folder / "notes.md").read_text() == "mine"
+    assert (folder / "draft.tmp").read_text() == "mine too"
     assert (folder / "frames" / "0001.jpg").read_bytes() == b"jpeg"
     assert not list(folder.glob("*.partial*"))
     complete_set(folder)

@@ -39,6 +39,7 @@ import fcntl
 import hashlib
 import json
 import os
+import re
 import shutil
 import signal
 import threading
@@ -63,6 +64,8 @@ STAGING = ".assured-staging"
 #: cannot be written, a folder that is a mount point
 _NO_EXCHANGE = frozenset({errno.ENOSYS, errno.EINVAL, errno.EOPNOTSUPP, errno.EXDEV,
                           errno.EPERM, errno.EACCES, errno.EROFS, errno.EBUSY, errno.EMLINK})
+#: what a crashed write leaves (``write_atomic``'s temporary, a file set aside in place)
+_LEFTOVER = re.compile(r"\..+\.(\d+\.tmp|previous)")
 _AT_FDCWD = -100
 _RENAME_EXCHANGE = 2
 
@@ -279,7 +282,7 @@ class OutputSet:
                 staging.mkdir()
                 for entry in os.scandir(folder):
                     name = entry.name
-                    if name in skipped or name.endswith(".tmp") or name.endswith(".previous"):
+                    if name in skipped or _LEFTOVER.fullmatch(name):
                         continue  # this run's, replaced, or a crashed write's leftover
                     if entry.is_symlink():
                         os.symlink(os.readlink(entry.path), staging / name)
