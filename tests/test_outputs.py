@@ -351,17 +351,22 @@ class KillAtStep:
             self.driver.kill()
 
 
-def test_synth_killed_at_every_step_of_the_switch(tmp_path: Path) -> None:
-    """SIGKILL before each file-system step of the commit in turn (every link of the staging
-    folder, the manifest, the exchange, the removal of the old set), until a rerun completes:
-    each time the old set or the new one, whole; a staging folder left behind is removed by the
-    next run, and the last run leaves the new set alone."""
+def synth_rerun(tmp_path: Path) -> tuple[Path, KillAtStep]:
+    """A folder holding mission 3's controller, and a sweep of reruns that write another."""
     folder = tmp_path / "out"
     small = tmp_path / "small.yaml"
     small.write_text(SMALL)
     assert subprocess.run([*ASSURED, "synth", str(MISSION3), "-o", str(folder)],
                           capture_output=True, timeout=120, check=False).returncode == 0
-    sweep = KillAtStep(folder, ["synth", str(small)], CONTROLLER_FILES, same_output=True)
+    return folder, KillAtStep(folder, ["synth", str(small)], CONTROLLER_FILES, same_output=True)
+
+
+def test_synth_killed_at_every_step_of_the_switch(tmp_path: Path) -> None:
+    """SIGKILL before each file-system step of the commit in turn (every link of the staging
+    folder, the manifest, the exchange, the removal of the old set), until a rerun completes:
+    each time the old set or the new one, whole; a staging folder left behind is removed by the
+    next run, and the last run leaves the new set alone."""
+    folder, sweep = synth_rerun(tmp_path)
     try:
         reports: list[dict[str, Any]] = []
         while not reports or reports[-1]["killed"]:
@@ -381,12 +386,7 @@ def test_synth_interrupted_at_every_step_of_the_switch(tmp_path: Path) -> None:
     """SIGINT before each step of the commit in turn: the interrupt waits until the switch is
     done, so each time the new set is in place, no staging folder is left, and the command ends
     as interrupted (exit 130)."""
-    folder = tmp_path / "out"
-    small = tmp_path / "small.yaml"
-    small.write_text(SMALL)
-    assert subprocess.run([*ASSURED, "synth", str(MISSION3), "-o", str(folder)],
-                          capture_output=True, timeout=120, check=False).returncode == 0
-    sweep = KillAtStep(folder, ["synth", str(small)], CONTROLLER_FILES, same_output=True)
+    folder, sweep = synth_rerun(tmp_path)
     try:
         reports: list[dict[str, Any]] = []
         while not reports or reports[-1]["signalled"]:
