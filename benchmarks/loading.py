@@ -54,7 +54,7 @@ def main() -> None:
     for n in args.sizes:
         text = mission_yaml(n)
         read, document = best_of(args.repeat, partial(compose, text, "m.yaml"))
-        check, _ = best_of(args.repeat, partial(schema.model_validate, document.data))
+        check, _ = best_of(args.repeat, partial(schema.validate, document.data))
         whole, mission = best_of(1, partial(parse_mission, text, "m.yaml"))
         solve, _ = best_of(1, partial(synthesize, mission.problem))
         compile_only = max(whole - read - check, 0.0)

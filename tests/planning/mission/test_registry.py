@@ -8,9 +8,7 @@ its targets; no other module is touched.
 
 from __future__ import annotations
 
-import typing
 from collections.abc import Iterator
-from typing import Any
 
 import numpy as np
 import pytest
@@ -151,16 +149,12 @@ def test_shorthands_have_the_kind_of_their_pattern() -> None:
 
 
 def test_the_schema_lists_the_keys_in_declaration_order() -> None:
-    keys = list(_entry_model().model_fields)
+    keys = list(registry.mission_schema().entries)
     assert keys == [spec.name for spec in registry.registered()]
     assert keys[:2] == ["visit", "visit_any"] and keys[-1] == "alert_in"
-
-
-def _entry_model() -> Any:
-    """The model of one mission entry inside the generated schema."""
-    annotation = registry.mission_schema().model_fields["mission"].annotation
-    (item,) = typing.get_args(annotation)
-    return item
+    # the message for an unknown entry key lists exactly those keys, in that order
+    with pytest.raises(MissionError, match=f"\\(allowed: {', '.join(keys)}\\)"):
+        load("  - visit_thrice: [[0, 0]]\n")
 
 
 #: One valid value per entry shape, on the ring (3 x 3 with an obstacle in the middle).

@@ -1,15 +1,22 @@
 """The schema of mission files (:mod:`assured.planning.mission.schema`): unknown keys are errors,
-values are not coerced, empty sections mean nothing, and the model of a whole file is built
-from the entry shapes it is given."""
+values are not coerced, empty sections mean nothing, every problem is found (not only the first),
+and the schema of a whole file is built from the entry shapes it is given."""
 
 from __future__ import annotations
 
-import pytest
-from pydantic import ValidationError
+from typing import Any
 
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from assured.planning.mission.messages import Problem
 from assured.planning.mission.schema import (
+    CELL,
+    ListOf,
     Locations,
     ReactionSpec,
+    SchemaError,
     WorkspaceSpec,
     ZoneSpec,
     mission_model,
@@ -18,19 +25,43 @@ from assured.planning.mission.schema import (
 WORKSPACE = {"rows": 2, "cols": 3}
 
 
+def _problems(validate: Any, data: Any) -> list[Problem]:
+    with pytest.raises(SchemaError) as caught:
+        validate(data)
+    return caught.value.problems
+
+
 def test_values_are_not_coerced_and_unknown_keys_are_errors() -> None:
-    assert WorkspaceSpec.model_validate(WORKSPACE).start == (0, 0)
-    with pytest.raises(ValidationError, match="int_type"):
-        WorkspaceSpec.model_validate({"rows": "2", "cols": 3})
-    with pytest.raises(ValidationError, match="extra_forbidden"):
-        WorkspaceSpec.model_validate({**WORKSPACE, "colz": 3})
-    with pytest.raises(ValidationError, match="a cell is a \\[row, col\\] pair"):
-        WorkspaceSpec.model_validate({**WORKSPACE, "start": [True, 0]})
+    workspace = WorkspaceSpec.schema.validate(WORKSPACE)
+    assert (workspace.start, tuple(workspace.obstacles), workspace.cell_px) == ((0, 0), (), 60)
+    validate = WorkspaceSpec.schema.validate
+    assert _problems(validate, {"rows": "2", "cols": 3}) == [
+        Problem(("rows",), "expected an integer, got '2'")]
+    assert _problems(validate, {"rows": True, "cols": 2.0})[1].path == ("cols",)
+    assert _problems(validate, {**WORKSPACE, "colz": 3}) == [Problem(
+        ("colz",), "unknown key 'colz' (allowed: rows, cols, cell_mm, cell_px, start, obstacles)"
+        "; did you mean 'cols'?", at_key=True)]
+    assert _problems(validate, {**WORKSPACE, "start": [True, 0]}) == [
+        Problem(("start",), "a cell is a [row, col] pair of integers, got [true, 0]")]
+    assert WorkspaceSpec.schema.validate({**WORKSPACE, "cell_mm": 250}).cell_mm == 250.0
+
+
+def test_every_problem_is_found_and_missing_keys_name_what_is_needed() -> None:
+    problems = _problems(WorkspaceSpec.schema.validate,
+                         {"cols": 0, "cell_mm": float("inf"), "obstacles": [[0, 0], [1], "x"]})
+    assert problems == [
+        Problem((), "missing key 'rows' (workspace needs: rows, cols); add it"),
+        Problem(("cols",), "must be at least 1, got 0"),
+        Problem(("cell_mm",), "expected a finite number, got inf"),
+        Problem(("obstacles", 1), "a cell is a [row, col] pair of integers, got [1]"),
+        Problem(("obstacles", 2), "a cell is a [row, col] pair of integers, got 'x'"),
+    ]
 
 
 def test_the_model_of_a_file_has_the_entry_keys_it_is_given() -> None:
     model = mission_model({"here": Locations, "react": ReactionSpec, "zone": ZoneSpec})
-    spec = model.model_validate({
+    assert model.entries == ("here", "react", "zone")
+    spec = model.validate({
         "workspace": WORKSPACE,
         "mission": [{"here": [[0, 1], "dock"]}, {"react": {"if": "a", "then": [1, 1]}},
                     {"zone": {"rows": [1]}}],
@@ -38,19 +69,49 @@ def test_the_model_of_a_file_has_the_entry_keys_it_is_given() -> None:
     assert [e.kind for e in spec.mission] == ["here", "react", "zone"]
     assert spec.mission[0].value == [(0, 1), "dock"]
     assert spec.mission[1].value.if_ == "a" and spec.mission[1].value.then == (1, 1)
-    with pytest.raises(ValidationError, match="extra_forbidden"):
-        model.model_validate({"workspace": WORKSPACE, "mission": [{"patrol": [[0, 0]]}]})
-    with pytest.raises(ValidationError, match="exactly one key"):
-        model.model_validate({"workspace": WORKSPACE,
-                              "mission": [{"here": [[0, 0]], "zone": {"rows": [0]}}]})
+    [unknown] = _problems(model.validate, {"workspace": WORKSPACE,
+                                           "mission": [{"patrol": [[0, 0]]}]})
+    assert unknown == Problem(("mission", 0, "patrol"),
+                              "unknown key 'patrol' (allowed: here, react, zone)", at_key=True)
+    [two] = _problems(model.validate, {"workspace": WORKSPACE,
+                                       "mission": [{"here": [[0, 0]], "zone": {"rows": [0]}}]})
+    assert two.path == ("mission", 0) and "exactly one key" in two.message
+    assert "got here, zone" in two.message
     # 'key:' with nothing after it: an empty mapping, whose missing keys are then named
-    with pytest.raises(ValidationError, match="missing"):
-        model.model_validate({"workspace": WORKSPACE, "mission": [{"react": None}]})
+    missing = _problems(model.validate, {"workspace": WORKSPACE, "mission": [{"react": None}]})
+    assert [p.message for p in missing] == [
+        "missing key 'if' (a reaction needs: if, then); add it",
+        "missing key 'then' (a reaction needs: if, then); add it",
+    ]
 
 
 def test_empty_sections_mean_nothing() -> None:
     model = mission_model({"here": Locations})
-    spec = model.model_validate({"workspace": WORKSPACE, "mission": None, "fluents": None,
-                                 "regions": None, "formulas": None})
+    spec = model.validate({"workspace": WORKSPACE, "mission": None, "fluents": None,
+                           "regions": None, "formulas": None})
     assert spec.mission == [] and spec.fluents == {} and spec.regions == {}
-    assert spec.formulas.safety == []
+    assert not spec.formulas.safety and not spec.formulas.goals
+    assert [c.name for c in spec.capabilities] == ["motion"]
+
+
+_ITEMS = st.one_of(
+    st.lists(st.integers(-3, 600), min_size=2, max_size=2),  # a cell
+    st.tuples(st.integers(0, 9), st.integers(0, 9)),
+    st.lists(st.one_of(st.integers(0, 9), st.booleans(), st.floats(0, 9), st.text(max_size=2)),
+             max_size=3),
+    st.text(max_size=3), st.integers(), st.none(),
+    st.dictionaries(st.text(max_size=2), st.integers(), max_size=2),
+)
+
+
+@given(st.lists(_ITEMS, max_size=40))
+def test_a_list_of_cells_checked_at_once_is_checked_as_item_by_item(items: list[Any]) -> None:
+    # the oracle: each item on its own
+    expected_problems: list[Problem] = []
+    one_by_one = [CELL.check(item, ("cells", i), expected_problems) for i, item in enumerate(items)]
+    problems: list[Problem] = []
+    result = ListOf(CELL).check(items, ("cells",), problems)
+    assert problems == expected_problems
+    if not expected_problems:
+        assert result == one_by_one
+        assert all(type(cell) is tuple for cell in result)

@@ -7,8 +7,8 @@ control problem.
   compile function, how explanations read it); the schema and the dispatch are generated from it;
 - ``source``: the mission file as YAML with positions (libyaml, or the pure-Python parser for
   messages);
-- ``schema``: the pydantic models of a mission file; ``messages``: their errors as
-  ``file:line:column: key.path: what and how to fix``;
+- ``schema``: the declared shapes of a mission file and their checks; ``messages``: the
+  problems found as ``file:line:column: key.path: what and how to fix``;
 - ``compiler``: the validated file compiled into a
   :class:`~assured.planning.game.problem.ControlProblem`.
 """

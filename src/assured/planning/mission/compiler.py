@@ -32,9 +32,9 @@ passes, each linear in the size of the file:
 
 1. :mod:`~assured.planning.mission.source`: the YAML text is composed so that every value keeps
    its line and column;
-2. :mod:`~assured.planning.mission.schema`: the plain data is validated with pydantic models that
-   forbid unknown keys; :mod:`~assured.planning.mission.messages` maps every pydantic error back
-   to the YAML node it came from;
+2. :mod:`~assured.planning.mission.schema`: the plain data is checked against the declared
+   shapes, which forbid unknown keys; :mod:`~assured.planning.mission.messages` words every
+   problem at the YAML node it came from;
 3. this module: the validated file is compiled: cells are checked against the grid, each mission
    entry becomes one :class:`~assured.planning.game.problem.Objective` (by its pattern's compile
    function), raw formulas are parsed at their real position in the file, classified and their
@@ -54,7 +54,6 @@ from pathlib import Path, PurePath
 from typing import Literal
 
 import yaml
-from pydantic import ValidationError
 
 from assured.errors import (
     FormulaSyntaxError,
@@ -82,7 +81,7 @@ from assured.planning.mission.environment import robot_environment
 from assured.planning.mission.messages import validation_error
 from assured.planning.mission.patterns import CompiledPattern, Region
 from assured.planning.mission.registry import Entry, Policy
-from assured.planning.mission.schema import EntrySpec, MissionSpec, ZoneSpec
+from assured.planning.mission.schema import EntrySpec, MissionSpec, SchemaError, ZoneSpec
 from assured.planning.mission.source import Document, KeyPath, compose, format_path
 from assured.textfile import looks_like_fsp
 from assured.workspace.grid import Cell, Grid
@@ -255,16 +254,16 @@ def parse_mission(
     document = compose(text, source)
     schema = registry.mission_schema()
     try:
-        spec = schema.model_validate(document.data)
-    except ValidationError as err:
-        raise validation_error(document, err, schema) from None
-    workspace: dict[str, object] = {}
+        spec = schema.validate(document.data)
+    except SchemaError as err:
+        raise validation_error(document, err.problems) from None
+    workspace = spec.workspace
     if obstacles is not None:
-        workspace["obstacles"] = sorted(tuple(c) for c in obstacles)
+        workspace = workspace.replace(obstacles=sorted((int(r), int(c)) for r, c in obstacles))
     if start is not None:
-        workspace["start"] = (int(start[0]), int(start[1]))
-    if workspace:
-        spec = spec.model_copy(update={"workspace": spec.workspace.model_copy(update=workspace)})
+        workspace = workspace.replace(start=(int(start[0]), int(start[1])))
+    if workspace is not spec.workspace:
+        spec = spec.replace(workspace=workspace)
     return _Compiler(document, spec).compile()
 
 
@@ -402,7 +401,7 @@ class _Compiler:
         seen: dict[str, int] = {}
         motion = alert = can_fail = False
         for index, item in enumerate(self.spec.capabilities):
-            name = next(iter(item.model_fields_set))
+            name = item.name
             if name in seen:
                 raise self.error(
                     ("capabilities", index),
@@ -412,7 +411,7 @@ class _Compiler:
             seen[name] = index
             if name == "motion":
                 motion = True
-                can_fail = item.motion.can_fail
+                can_fail = item.motion is not None and item.motion.can_fail
             else:
                 alert = True
         return Capabilities(motion=motion, alert=alert, can_fail=can_fail)
@@ -649,7 +648,7 @@ class _Compiler:
     def move_progress(self) -> CompiledPattern:
         """The assumption of motion that can fail: moves do not fail forever."""
         index = next(
-            i for i, item in enumerate(self.spec.capabilities) if "motion" in item.model_fields_set
+            i for i, item in enumerate(self.spec.capabilities) if item.name == "motion"
         )
         others = sorted(a for a in self.environment.controllable
                         if not a.startswith("go."))

@@ -30,7 +30,7 @@ from assured.planning.mission.patterns import CompiledPattern, Location
 from assured.planning.mission.schema import (
     FutureAvoidanceSpec,
     Locations,
-    MissionSpec,
+    MissionSchema,
     PastAvoidanceSpec,
     ReactionSpec,
     RestrictedSpec,
@@ -126,9 +126,10 @@ class PatternSpec:
     """One mission pattern, declared once.
 
     ``name`` is the mission key (snake case); ``shape`` the schema of its value: a
-    :mod:`~assured.planning.mission.schema` model (``ReactionSpec`` for ``{if:, then:}``) or
-    :data:`~assured.planning.mission.schema.Locations`; ``family`` and ``objective`` what kind
-    of pattern it is; ``compile`` turns a validated entry into a compiled pattern.
+    :mod:`~assured.planning.mission.schema` mapping (``ReactionSpec`` for ``{if:, then:}``) or
+    a check such as :data:`~assured.planning.mission.schema.Locations`; ``family`` and
+    ``objective`` what kind of pattern it is; ``compile`` turns a validated entry into a
+    compiled pattern.
 
     For explanations and displays: ``targets`` says whether its locations must be reached
     (``"each"`` of them, or ``"any"`` one of them: the ``_any`` variations), ``order`` whether it
@@ -156,7 +157,7 @@ class _Registry:
 
     def __init__(self) -> None:
         self.specs: dict[str, PatternSpec] = {}
-        self._schema: type[MissionSpec] | None = None
+        self._schema: MissionSchema | None = None
 
     def add(self, spec: PatternSpec) -> None:
         if spec.name in self.specs:
@@ -170,7 +171,7 @@ class _Registry:
         del self.specs[name]
         self._schema = None
 
-    def schema(self) -> type[MissionSpec]:
+    def schema(self) -> MissionSchema:
         if self._schema is None:
             self._schema = mission_model({n: s.shape for n, s in self.specs.items()})
         return self._schema
@@ -206,7 +207,7 @@ def registered() -> tuple[PatternSpec, ...]:
     return tuple(_REGISTRY.specs.values())
 
 
-def mission_schema() -> type[MissionSpec]:
+def mission_schema() -> MissionSchema:
     """The schema of a whole mission file, whose entries are the registered patterns."""
     return _REGISTRY.schema()
 

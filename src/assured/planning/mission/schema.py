@@ -1,346 +1,672 @@
 """The schema of mission files (paper, Sect. "User Specification" and "Assumptions": the second
 pass of reading a mission file).
 
-pydantic models that forbid unknown keys and do not coerce values: the workspace, the
-capabilities, user fluents, regions, raw formulas and the shapes of mission entries (a list of
-locations, ``{if:, then:}``, ``{location:, times:}`` ...). Which keys a mission entry may have is
-not written here: :mod:`assured.planning.mission.registry` declares each pattern with the shape
-of its entry, and :func:`mission_model` builds the model of the whole file from those
-declarations. Messages for values that break the schema are made by
-:mod:`assured.planning.mission.messages`.
+The shapes of the plain data a mission file holds, declared once and checked by a small
+validator written here (no validation library on the start-up path of every command): the
+workspace, the capabilities, user fluents, regions, raw formulas and the shapes of mission
+entries (a list of locations, ``{if:, then:}``, ``{location:, times:}`` ...). Unknown keys are
+errors, values are not coerced (``"2"`` is no integer, ``1`` no boolean), and ``key:`` with
+nothing after it means an empty section. Each mapping is a read-only class whose ``schema`` (a
+:class:`Record`) names its keys and their shapes; its annotated attributes without a default are
+the required keys. (Plain classes, not dataclasses: each dataclass costs
+a few hundred microseconds to build at import, and every command reads a mission.)
+
+Which keys a mission entry may have is not written here: :mod:`assured.planning.mission.registry`
+declares each pattern with the shape of its entry, and :func:`mission_model` builds the schema of
+the whole file from those declarations. Every refused value becomes a
+:class:`~assured.planning.mission.messages.Problem` (all of them, not only the first), worded by
+:mod:`assured.planning.mission.messages`; :meth:`MissionSchema.validate` raises them together as
+a :class:`SchemaError`, which the compiler turns into one message with positions.
+
+Linear in the number of values in the file: long lists of cells (obstacles, regions) are checked
+in one pass over the list, and one item at a time only when that pass finds a bad one.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
-from typing import Annotated, Any, ClassVar
-
-from pydantic import (
-    BaseModel,
-    BeforeValidator,
-    ConfigDict,
-    Field,
-    StrictBool,
-    StrictInt,
-    StrictStr,
-    create_model,
-    field_validator,
-    model_validator,
-)
-from pydantic_core import PydanticCustomError
+import keyword
+import math
+from collections.abc import Callable, Mapping, Sequence
+from types import MappingProxyType
+from typing import Any, ClassVar, Protocol, Self, TypeVar
 
 from assured import config
-from assured.planning.mission.messages import show_value
+from assured.planning.mission import messages
+from assured.planning.mission.messages import Problem, expected, show_value
+from assured.planning.mission.source import KeyPath
 
 __all__ = [
+    "CELL",
+    "CONDITION",
+    "LOCATION",
     "MAX_GRID_SIDE",
+    "AlertOptions",
     "CapabilitySpec",
-    "CellSpec",
-    "ConditionSpec",
+    "Check",
     "EntrySpec",
     "FluentSpec",
     "FormulasSpec",
     "FutureAvoidanceSpec",
-    "LocationSpec",
     "Locations",
+    "MissionSchema",
     "MissionSpec",
     "MotionOptions",
     "PastAvoidanceSpec",
     "ReactionSpec",
+    "Record",
     "RestrictedSpec",
+    "SchemaError",
     "WaitSpec",
     "WorkspaceSpec",
     "ZoneSpec",
+    "check_of",
     "mission_model",
 ]
 
 #: Largest grid side a mission file may ask for (the environment grows with rows x cols).
 MAX_GRID_SIDE = 512
 
+Cell = tuple[int, int]
 
-def _as_cell(value: Any) -> tuple[int, int]:
-    if (
-        isinstance(value, list | tuple)
-        and len(value) == 2
-        and all(isinstance(v, int) and not isinstance(v, bool) for v in value)
+
+class SchemaError(ValueError):
+    """Every value of a file the schema refuses; the compiler turns it into a
+    :class:`~assured.errors.MissionError` with positions (it never reaches the user as is)."""
+
+    def __init__(self, problems: list[Problem]) -> None:
+        super().__init__("; ".join(f"{p.path}: {p.message}" for p in problems))
+        self.problems = problems
+
+
+class _Invalid:
+    """What a check returns for a value it refused (after recording why)."""
+
+    def __repr__(self) -> str:
+        return "INVALID"
+
+
+INVALID: Any = _Invalid()
+
+
+class Check(Protocol):
+    """The shape of one value: :meth:`check` returns the value as the compiler reads it, or
+    :data:`INVALID` after appending to ``problems`` why it is not of this shape."""
+
+    def check(self, value: Any, path: KeyPath, problems: list[Problem]) -> Any: ...
+
+
+# ==================================================================================================
+# Scalars
+# ==================================================================================================
+def _bounds(value: float, path: KeyPath, problems: list[Problem], *, gt: float | None,
+            ge: float | None, le: float | None) -> Any:
+    """``value`` when it is inside the bounds, else :data:`INVALID` with the bound it breaks."""
+    if gt is not None and not value > gt:
+        relation, bound = "greater than", gt
+    elif ge is not None and not value >= ge:
+        relation, bound = "at least", ge
+    elif le is not None and not value <= le:
+        relation, bound = "at most", le
+    else:
+        return value
+    problems.append(Problem(path, messages.out_of_bounds(relation, bound, value)))
+    return INVALID
+
+
+class Integer:
+    """An integer (``true`` is not one, nor ``2.0``), within the bounds given."""
+
+    __slots__ = ("ge", "gt", "le")
+
+    def __init__(self, *, gt: int | None = None, ge: int | None = None,
+                 le: int | None = None) -> None:
+        self.gt, self.ge, self.le = gt, ge, le
+
+    def check(self, value: Any, path: KeyPath, problems: list[Problem]) -> Any:
+        if type(value) is not int:
+            problems.append(Problem(path, expected(messages.AN_INTEGER, value)))
+            return INVALID
+        return _bounds(value, path, problems, gt=self.gt, ge=self.ge, le=self.le)
+
+
+class Number:
+    """A finite number, integer or not (read as a float), greater than ``gt`` if given."""
+
+    __slots__ = ("gt",)
+
+    def __init__(self, *, gt: float | None = None) -> None:
+        self.gt = gt
+
+    def check(self, value: Any, path: KeyPath, problems: list[Problem]) -> Any:
+        if type(value) is not float and type(value) is not int:
+            problems.append(Problem(path, expected(messages.A_NUMBER, value)))
+            return INVALID
+        if not math.isfinite(value):
+            problems.append(Problem(path, expected(messages.A_FINITE_NUMBER, value)))
+            return INVALID
+        checked = _bounds(value, path, problems, gt=self.gt, ge=None, le=None)
+        return checked if checked is INVALID else float(checked)
+
+
+class Boolean:
+    """``true`` or ``false`` (YAML 1.2: ``yes`` and ``on`` are text)."""
+
+    __slots__ = ()
+
+    def check(self, value: Any, path: KeyPath, problems: list[Problem]) -> Any:
+        if type(value) is not bool:
+            problems.append(Problem(path, expected(messages.A_BOOLEAN, value)))
+            return INVALID
+        return value
+
+
+class Text:
+    """Text (a number or ``true`` is not text); with ``not_empty``, not ``''``; with ``blank``,
+    the message for text that is only white space."""
+
+    __slots__ = ("blank", "not_empty")
+
+    def __init__(self, *, not_empty: bool = False, blank: str | None = None) -> None:
+        self.not_empty, self.blank = not_empty, blank
+
+    def check(self, value: Any, path: KeyPath, problems: list[Problem]) -> Any:
+        if type(value) is not str:
+            problems.append(Problem(path, expected(messages.TEXT, value)))
+            return INVALID
+        if self.not_empty and not value:
+            problems.append(Problem(path, messages.EMPTY_TEXT))
+            return INVALID
+        if self.blank is not None and not value.strip():
+            problems.append(Problem(path, self.blank))
+            return INVALID
+        return value
+
+
+class Nullable:
+    """Nothing (``null``), or a value of the shape ``inner``."""
+
+    __slots__ = ("inner",)
+
+    def __init__(self, inner: Check) -> None:
+        self.inner = inner
+
+    def check(self, value: Any, path: KeyPath, problems: list[Problem]) -> Any:
+        return None if value is None else self.inner.check(value, path, problems)
+
+
+class CellShape:
+    """A ``[row, col]`` pair of integers, read as a tuple (whether it is inside the grid is the
+    compiler's check)."""
+
+    __slots__ = ()
+
+    def check(self, value: Any, path: KeyPath, problems: list[Problem]) -> Any:
+        if (isinstance(value, list | tuple) and len(value) == 2
+                and all(isinstance(v, int) and not isinstance(v, bool) for v in value)):
+            return (value[0], value[1])
+        problems.append(Problem(
+            path, f"a cell is a [row, col] pair of integers, got {show_value(value)}"
+        ))
+        return INVALID
+
+
+CELL = CellShape()
+
+
+class CellOrText:
+    """A ``[row, col]`` cell or text; anything else gets ``message`` and what it was."""
+
+    __slots__ = ("message",)
+
+    def __init__(self, message: str) -> None:
+        self.message = message
+
+    def check(self, value: Any, path: KeyPath, problems: list[Problem]) -> Any:
+        if isinstance(value, str):
+            return value
+        if isinstance(value, list | tuple):
+            return CELL.check(value, path, problems)
+        problems.append(Problem(path, f"{self.message}, got {show_value(value)}"))
+        return INVALID
+
+
+#: A location is a ``[row, col]`` cell or the name of a region.
+LOCATION = CellOrText(
+    "a location is a [row, col] cell or the name of a region (regions: at the top level)"
+)
+#: A condition is a ``[row, col]`` cell or text (an action, fluent, region or formula).
+CONDITION = CellOrText(
+    "a condition is a [row, col] cell or text: an action (alert.on), a fluent (Alert), a "
+    "region, or a boolean combination of them (\"Alert && !at.1.2\")"
+)
+
+
+# ==================================================================================================
+# Collections
+# ==================================================================================================
+def _all_cells(items: list[Any]) -> list[Cell] | None:
+    """The cells of a list whose items are all ``[row, col]`` pairs of integers, in one pass
+    (a 512 x 512 grid lists 26,000 obstacles); None when some item is not one."""
+    try:
+        pairs = [(row, col) for row, col in items]
+    except (TypeError, ValueError):  # an item that is no pair
+        return None
+    if all(type(row) is int and type(col) is int for row, col in pairs) and all(
+        type(item) is list or type(item) is tuple for item in items
     ):
-        return (value[0], value[1])
-    raise PydanticCustomError(
-        "cell", "a cell is a [row, col] pair of integers, got {got}", {"got": show_value(value)}
-    )
+        return pairs
+    return None
 
 
-CellSpec = Annotated[tuple[int, int], BeforeValidator(_as_cell)]
+class ListOf:
+    """A list whose items have the shape ``item``, with at least ``min_length`` of them; with
+    ``null_is_empty``, ``key:`` with nothing after it is an empty list."""
+
+    __slots__ = ("item", "min_length", "null_is_empty")
+
+    def __init__(self, item: Check, *, min_length: int = 0, null_is_empty: bool = True) -> None:
+        self.item, self.min_length, self.null_is_empty = item, min_length, null_is_empty
+
+    def check(self, value: Any, path: KeyPath, problems: list[Problem]) -> Any:
+        if value is None and self.null_is_empty:
+            value = []
+        if type(value) is not list:
+            problems.append(Problem(path, expected(messages.A_LIST, value)))
+            return INVALID
+        if len(value) < self.min_length:
+            problems.append(Problem(path, messages.too_short(self.min_length)))
+            return INVALID
+        if self.item is CELL:
+            cells = _all_cells(value)
+            if cells is not None:
+                return cells
+        before = len(problems)
+        items = [self.item.check(v, (*path, i), problems) for i, v in enumerate(value)]
+        return items if len(problems) == before else INVALID
 
 
-def _none_is_empty(value: Any) -> Any:
-    """``key:`` with nothing after it (YAML null) means an empty section."""
-    return [] if value is None else value
+class MappingOf:
+    """A mapping from names to values of the shape ``value``; ``key:`` with nothing after it is
+    an empty mapping."""
+
+    __slots__ = ("value",)
+
+    def __init__(self, value: Check) -> None:
+        self.value = value
+
+    def check(self, value: Any, path: KeyPath, problems: list[Problem]) -> Any:
+        if value is None:
+            value = {}
+        if type(value) is not dict:
+            problems.append(Problem(path, expected(messages.A_MAPPING, value)))
+            return INVALID
+        before = len(problems)
+        items = {k: self.value.check(v, (*path, k), problems) for k, v in value.items()}
+        return items if len(problems) == before else INVALID
 
 
-def _empty_mapping(value: Any) -> Any:
-    """``key:`` with nothing after it means an empty mapping."""
-    return {} if value is None else value
+# ==================================================================================================
+# Mappings
+# ==================================================================================================
+def _attribute(key: str) -> str:
+    """The attribute of a key: ``if`` -> ``if_`` (a Python keyword), else the key."""
+    return f"{key}_" if keyword.iskeyword(key) else key
 
 
-class _Spec(BaseModel):
-    """Base of the schema models: unknown keys are errors, values are not coerced."""
-
-    model_config = ConfigDict(extra="forbid", frozen=True)
-    #: How the model is called in "missing key" messages.
-    what: ClassVar[str] = "this mapping"
+#: The default of a mapping-valued key (shared, so read-only).
+_NO_ITEMS: Mapping[str, Any] = MappingProxyType({})
 
 
+class _Spec:
+    """Base of the mappings of a mission file: read-only objects whose attributes are the
+    annotated names of the class (those with a class-level value are optional and default to
+    it). :func:`_record` sets ``schema``."""
+
+    schema: ClassVar[Record]
+
+    def __init__(self, **values: Any) -> None:
+        self.__dict__.update(values)
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        raise AttributeError(f"{type(self).__name__} is read-only; use replace()")
+
+    def __eq__(self, other: object) -> bool:
+        return type(other) is type(self) and vars(other) == vars(self)
+
+    __hash__ = None  # type: ignore[assignment]
+
+    def __repr__(self) -> str:
+        given = ", ".join(f"{k}={v!r}" for k, v in vars(self).items())
+        return f"{type(self).__name__}({given})"
+
+    def replace(self, **changes: Any) -> Self:
+        """A copy with the attributes ``changes`` replaced."""
+        return type(self)(**{**vars(self), **changes})
+
+    def problem(self) -> str | None:
+        """What is wrong with the keys together, once each is valid (None: nothing)."""
+        return None
+
+
+S = TypeVar("S", bound=_Spec)
+
+
+class Record:
+    """A mapping with the keys ``keys`` (in the order messages list them), read as an instance
+    of ``cls``; ``what`` names it in "missing key" messages. The required keys are the annotated
+    attributes of ``cls`` without a class-level default; unknown keys are errors; with
+    ``null_is_empty`` (mission entries), ``key:`` with nothing after it is an empty mapping,
+    whose missing keys are then named."""
+
+    __slots__ = ("attributes", "cls", "keys", "null_is_empty", "required", "what")
+
+    def __init__(self, cls: type[_Spec], what: str, keys: Mapping[str, Check], *,
+                 null_is_empty: bool = False) -> None:
+        self.cls, self.what, self.keys = cls, what, dict(keys)
+        self.null_is_empty = null_is_empty
+        self.attributes = {key: _attribute(key) for key in self.keys}
+        self.required = [key for key, name in self.attributes.items() if not hasattr(cls, name)]
+
+    def check(self, value: Any, path: KeyPath, problems: list[Problem]) -> Any:
+        if value is None and self.null_is_empty:
+            value = {}
+        if type(value) is not dict:
+            problems.append(Problem(path, expected(messages.A_MAPPING, value)))
+            return INVALID
+        before = len(problems)
+        given: dict[str, Any] = {}
+        for key, shape in self.keys.items():
+            if key in value:
+                given[self.attributes[key]] = shape.check(value[key], (*path, key), problems)
+            elif key in self.required:
+                problems.append(Problem(path, messages.missing_key(key, self.what, self.required)))
+        _unknown_keys(value, self.keys, path, problems)
+        if len(problems) > before:
+            return INVALID
+        result = self.cls(**given)
+        problem = result.problem()
+        if problem is not None:
+            problems.append(Problem(path, problem))
+            return INVALID
+        return result
+
+    def validate(self, value: Any) -> Any:
+        """``value`` read as an instance of ``cls``; raises :class:`SchemaError` with every
+        problem found."""
+        problems: list[Problem] = []
+        result = self.check(value, (), problems)
+        if problems:
+            raise SchemaError(problems)
+        return result
+
+
+def _unknown_keys(value: Mapping[str, Any], keys: Mapping[str, Check], path: KeyPath,
+                  problems: list[Problem]) -> None:
+    """A problem at each key of ``value`` that is not one of ``keys``."""
+    for key in value:
+        if key not in keys:
+            problems.append(Problem((*path, key), messages.unknown_key(key, list(keys)),
+                                    at_key=True))
+
+
+def _record(what: str, keys: Mapping[str, Check]) -> Callable[[type[S]], type[S]]:
+    """Declare the keys of a mapping class (see :class:`Record`)."""
+
+    def declare(cls: type[S]) -> type[S]:
+        cls.schema = Record(cls, what, keys)
+        return cls
+
+    return declare
+
+
+def check_of(shape: Any) -> Check:
+    """The check of an entry shape: a mapping class's :class:`Record`, or ``shape`` itself
+    (such as :data:`Locations`)."""
+    if isinstance(shape, type) and issubclass(shape, _Spec):
+        return shape.schema
+    checked: Check = shape
+    return checked
+
+
+# ==================================================================================================
+# The mappings of a mission file
+# ==================================================================================================
+_SIDE = Integer(ge=1, le=MAX_GRID_SIDE)
+
+
+@_record("workspace", {
+    "rows": _SIDE, "cols": _SIDE, "cell_mm": Number(gt=0.0), "cell_px": Integer(gt=0),
+    "start": CELL, "obstacles": ListOf(CELL),
+})
 class WorkspaceSpec(_Spec):
     """``workspace:`` — the grid (paper: 4 x 5 cells of 400 mm / 60 px)."""
 
-    what: ClassVar[str] = "workspace"
-    rows: Annotated[StrictInt, Field(ge=1, le=MAX_GRID_SIDE)]
-    cols: Annotated[StrictInt, Field(ge=1, le=MAX_GRID_SIDE)]
-    cell_mm: Annotated[float, Field(gt=0, strict=True, allow_inf_nan=False)] = config.CELL_MM
-    cell_px: Annotated[StrictInt, Field(gt=0)] = config.CELL_PX
-    start: CellSpec = (0, 0)
-    obstacles: Annotated[list[CellSpec], BeforeValidator(_none_is_empty)] = Field(
-        default_factory=list
-    )
+    rows: int
+    cols: int
+    cell_mm: float = config.CELL_MM
+    cell_px: int = config.CELL_PX
+    start: Cell = (0, 0)
+    obstacles: Sequence[Cell] = ()
 
 
+@_record("this mapping", {"can_fail": Boolean()})
 class MotionOptions(_Spec):
     """``{motion: {can_fail: true}}``: a move may end in ``fail.r.c`` instead of ``at.r.c``."""
 
-    can_fail: StrictBool = False
+    can_fail: bool = False
 
 
+@_record("this mapping", {})
 class AlertOptions(_Spec):
     """``{alert: {}}``: the alert module has no options."""
 
 
+@_record("a capability", {"motion": MotionOptions.schema, "alert": AlertOptions.schema})
 class CapabilitySpec(_Spec):
-    """One item of ``capabilities:``; a bare name ``motion`` means ``{motion: {}}``."""
+    """One item of ``capabilities:``, naming one capability and its options."""
 
-    what: ClassVar[str] = "a capability"
-    motion: MotionOptions = Field(default_factory=MotionOptions)
-    alert: AlertOptions = Field(default_factory=AlertOptions)
+    motion: MotionOptions | None = None
+    alert: AlertOptions | None = None
 
-    @model_validator(mode="after")
-    def _exactly_one(self) -> CapabilitySpec:
-        if len(self.model_fields_set) != 1:
-            raise PydanticCustomError(
-                "one_capability",
-                "each item names one capability (motion or alert), got {count}; "
-                "write one '- ' item per capability",
-                {"count": len(self.model_fields_set)},
-            )
-        return self
+    @property
+    def name(self) -> str:
+        """The capability this item names (``motion`` or ``alert``)."""
+        return "motion" if self.motion is not None else "alert"
 
-
-def _capability_items(value: Any) -> Any:
-    """Bare names become one-key mappings; ``{motion: }`` (null options) means defaults."""
-    if not isinstance(value, list):
-        return value
-    items: list[Any] = []
-    for item in value:
-        if isinstance(item, str):
-            item = {item: {}}
-        elif isinstance(item, dict):
-            item = {k: ({} if v is None else v) for k, v in item.items()}
-        items.append(item)
-    return items
+    def problem(self) -> str | None:
+        count = (self.motion is not None) + (self.alert is not None)
+        if count != 1:
+            return (f"each item names one capability (motion or alert), got {count}; "
+                    "write one '- ' item per capability")
+        return None
 
 
+class CapabilityItem:
+    """An item of ``capabilities:``: a bare name ``motion`` means ``{motion: {}}``, and
+    ``{motion: }`` (null options) the default options."""
+
+    __slots__ = ()
+
+    def check(self, value: Any, path: KeyPath, problems: list[Problem]) -> Any:
+        record = CapabilitySpec.schema
+        if isinstance(value, str):
+            if value not in record.keys:
+                message = messages.unknown_capability(value, list(record.keys))
+                problems.append(Problem(path, message))
+                return INVALID
+            value = {value: {}}
+        elif isinstance(value, dict):
+            value = {k: ({} if v is None else v) for k, v in value.items()}
+        return record.check(value, path, problems)
+
+
+@_record("alert_in", {"rows": ListOf(Integer()), "cols": ListOf(Integer()),
+                      "cells": ListOf(CELL)})
 class ZoneSpec(_Spec):
     """``alert_in:`` — the alert zone: whole rows, whole columns and single cells (their union)."""
 
-    what: ClassVar[str] = "alert_in"
-    rows: Annotated[list[StrictInt], BeforeValidator(_none_is_empty)] = Field(default_factory=list)
-    cols: Annotated[list[StrictInt], BeforeValidator(_none_is_empty)] = Field(default_factory=list)
-    cells: Annotated[list[CellSpec], BeforeValidator(_none_is_empty)] = Field(default_factory=list)
+    rows: Sequence[int] = ()
+    cols: Sequence[int] = ()
+    cells: Sequence[Cell] = ()
 
-    @model_validator(mode="after")
-    def _not_empty(self) -> ZoneSpec:
+    def problem(self) -> str | None:
         if not (self.rows or self.cols or self.cells):
-            raise PydanticCustomError(
-                "empty_zone",
-                "the alert zone is empty; give rows: [...], cols: [...] or cells: [[r, c], ...]",
-            )
-        return self
+            return "the alert zone is empty; give rows: [...], cols: [...] or cells: [[r, c], ...]"
+        return None
 
 
-def _cell_or_text(kind: str, message: str) -> Callable[[Any], tuple[int, int] | str]:
-    """A validator of values that are a ``[row, col]`` cell or text; others get ``message``."""
-
-    def validate(value: Any) -> tuple[int, int] | str:
-        if isinstance(value, str):
-            return value
-        if isinstance(value, list | tuple):
-            return _as_cell(value)
-        raise PydanticCustomError(kind, message + ", got {got}", {"got": show_value(value)})
-
-    return validate
+#: A non-empty list of locations (the value of ``patrol:``, ``avoid:`` ...).
+Locations = ListOf(LOCATION, min_length=1)
 
 
-#: A location is a ``[row, col]`` cell or the name of a region.
-_as_location = _cell_or_text(
-    "location",
-    "a location is a [row, col] cell or the name of a region (regions: at the top level)",
-)
-#: A condition is a ``[row, col]`` cell or text (an action, fluent, region or formula).
-_as_condition = _cell_or_text(
-    "condition",
-    "a condition is a [row, col] cell or text: an action (alert.on), a fluent (Alert), a "
-    "region, or a boolean combination of them (\"Alert && !at.1.2\")",
-)
-
-
-LocationSpec = Annotated[tuple[int, int] | str, BeforeValidator(_as_location)]
-ConditionSpec = Annotated[tuple[int, int] | str, BeforeValidator(_as_condition)]
-Locations = Annotated[
-    Annotated[list[LocationSpec], Field(min_length=1)] | None, BeforeValidator(_none_is_empty)
-]
-
-
+@_record("past_avoidance", {"avoid": Locations, "until": CONDITION})
 class PastAvoidanceSpec(_Spec):
     """``past_avoidance: {avoid: [...], until: COND}`` — ``!l U p``."""
 
-    what: ClassVar[str] = "past_avoidance"
-    avoid: Annotated[list[LocationSpec], Field(min_length=1), BeforeValidator(_none_is_empty)]
-    until: ConditionSpec
+    avoid: Sequence[Cell | str]
+    until: Cell | str
 
 
+@_record("future_avoidance", {"if": CONDITION, "avoid": Locations})
 class FutureAvoidanceSpec(_Spec):
     """``future_avoidance: {if: COND, avoid: [...]}`` — ``[](c -> [] !l)``."""
 
-    what: ClassVar[str] = "future_avoidance"
-    if_: ConditionSpec = Field(alias="if")
-    avoid: Annotated[list[LocationSpec], Field(min_length=1), BeforeValidator(_none_is_empty)]
+    if_: Cell | str
+    avoid: Sequence[Cell | str]
 
 
+@_record("restricted avoidance", {"location": LOCATION, "times": Integer(ge=0, le=10_000)})
 class RestrictedSpec(_Spec):
     """``..._restricted_avoidance: {location: L, times: n}`` — counted visits of ``L``."""
 
-    what: ClassVar[str] = "restricted avoidance"
-    location: LocationSpec
-    times: Annotated[StrictInt, Field(ge=0, le=10_000)]
+    location: Cell | str
+    times: int
 
 
+@_record("a reaction", {"if": CONDITION, "then": CONDITION})
 class ReactionSpec(_Spec):
     """``..._reaction: {if: COND, then: COND}`` and ``bound_delay`` — the trigger patterns."""
 
-    what: ClassVar[str] = "a reaction"
-    if_: ConditionSpec = Field(alias="if")
-    then: ConditionSpec
+    if_: Cell | str
+    then: Cell | str
 
 
+@_record("wait", {"in": LOCATION, "until": CONDITION})
 class WaitSpec(_Spec):
     """``wait: {in: L, until: COND}`` — ``l U p``: stay in ``L`` until ``COND``."""
 
-    what: ClassVar[str] = "wait"
-    in_: LocationSpec = Field(alias="in")
-    until: ConditionSpec
+    in_: Cell | str
+    until: Cell | str
 
 
 class EntrySpec(_Spec):
-    """One item of ``mission:``; exactly one pattern key. The keys are the registered patterns'
-    names: :func:`mission_model` adds one optional field per pattern to a subclass."""
+    """One item of ``mission:``: its one pattern key and the value of that key (of the shape
+    the pattern declares)."""
 
-    # only the subclasses validate: build their validators when first used, not this one's
-    model_config = ConfigDict(extra="forbid", frozen=True, defer_build=True)
-    what: ClassVar[str] = "a mission entry"
-
-    @model_validator(mode="after")
-    def _exactly_one(self) -> EntrySpec:
-        keys = sorted(self.model_fields_set)
-        if len(keys) != 1:
-            got = ", ".join(keys) if keys else "none"
-            raise PydanticCustomError(
-                "one_pattern",
-                "each mission entry has exactly one key (one pattern, such as patrol, avoid or "
-                "alert_in), got {got}; start a new '- ' item for each pattern",
-                {"got": got},
-            )
-        return self
-
-    @property
-    def kind(self) -> str:
-        """The one key the entry has (``patrol``, ``sequenced_patrolling``, ``alert_in`` ...)."""
-        return next(iter(self.model_fields_set))
-
-    @property
-    def value(self) -> Any:
-        """The value of that key."""
-        return getattr(self, self.kind)
+    #: The key (``patrol``, ``sequenced_patrolling``, ``alert_in`` ...).
+    kind: str
+    value: Any
 
 
+class EntryShape:
+    """A mission entry: a mapping with exactly one of the pattern keys ``keys`` (key -> check
+    of its value, in the order messages list them)."""
+
+    __slots__ = ("keys",)
+
+    def __init__(self, keys: Mapping[str, Check]) -> None:
+        self.keys = dict(keys)
+
+    def check(self, value: Any, path: KeyPath, problems: list[Problem]) -> Any:
+        if type(value) is not dict:
+            problems.append(Problem(path, expected(messages.A_MAPPING, value)))
+            return INVALID
+        before = len(problems)
+        given = {key: shape.check(value[key], (*path, key), problems)
+                 for key, shape in self.keys.items() if key in value}
+        _unknown_keys(value, self.keys, path, problems)
+        if len(problems) > before:
+            return INVALID
+        if len(given) != 1:
+            got = ", ".join(sorted(given)) or "none"
+            problems.append(Problem(
+                path, "each mission entry has exactly one key (one pattern, such as patrol, "
+                f"avoid or alert_in), got {got}; start a new '- ' item for each pattern",
+            ))
+            return INVALID
+        ((kind, checked),) = given.items()
+        return EntrySpec(kind=kind, value=checked)
+
+
+@_record("a fluent", {"on": ListOf(Text()), "off": ListOf(Text()), "initially": Boolean()})
 class FluentSpec(_Spec):
     """``Name: {on: [...], off: [...], initially: false}`` — MTSA's ``fluent Name = <on, off>``."""
 
-    what: ClassVar[str] = "a fluent"
-    on: Annotated[list[StrictStr], BeforeValidator(_none_is_empty)]
-    off: Annotated[list[StrictStr], BeforeValidator(_none_is_empty)]
-    initially: StrictBool = False
+    on: Sequence[str]
+    off: Sequence[str]
+    initially: bool = False
 
 
+@_record("formulas", {"safety": ListOf(Text()), "goals": ListOf(Text()),
+                      "assumptions": ListOf(Text())})
 class FormulasSpec(_Spec):
     """``formulas:`` — raw FLTL, each list item one formula (MTSA syntax and semantics)."""
 
-    what: ClassVar[str] = "formulas"
-    safety: Annotated[list[StrictStr], BeforeValidator(_none_is_empty)] = Field(
-        default_factory=list
-    )
-    goals: Annotated[list[StrictStr], BeforeValidator(_none_is_empty)] = Field(default_factory=list)
-    assumptions: Annotated[list[StrictStr], BeforeValidator(_none_is_empty)] = Field(
-        default_factory=list
-    )
+    safety: Sequence[str] = ()
+    goals: Sequence[str] = ()
+    assumptions: Sequence[str] = ()
 
 
 class MissionSpec(_Spec):
-    """The whole mission file (the entries of ``mission:`` are :func:`mission_model`'s)."""
+    """The whole mission file (its schema is :func:`mission_model`'s, whose entries are the
+    registered patterns)."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True, defer_build=True)
-    what: ClassVar[str] = "a mission file"
-    name: Annotated[StrictStr, Field(min_length=1)] | None = None
     workspace: WorkspaceSpec
-    regions: Annotated[
-        dict[str, Annotated[list[CellSpec], Field(min_length=1)]],
-        BeforeValidator(_empty_mapping),
-    ] = Field(default_factory=dict)
-    capabilities: Annotated[
-        list[CapabilitySpec], Field(min_length=1), BeforeValidator(_capability_items)
-    ] = Field(default_factory=lambda: [CapabilitySpec(motion=MotionOptions())])
-    fluents: Annotated[dict[str, FluentSpec], BeforeValidator(_empty_mapping)] = Field(
-        default_factory=dict
-    )
-    mission: Annotated[list[EntrySpec], BeforeValidator(_none_is_empty)] = Field(
-        default_factory=list
-    )
-    formulas: Annotated[FormulasSpec, BeforeValidator(_empty_mapping)] = Field(
-        default_factory=FormulasSpec
-    )
-
-    @field_validator("name")
-    @classmethod
-    def _name_not_blank(cls, value: str | None) -> str | None:
-        if value is not None and not value.strip():
-            raise PydanticCustomError("blank_name", "the mission name is blank; describe it")
-        return value
+    name: str | None = None
+    regions: Mapping[str, Sequence[Cell]] = _NO_ITEMS
+    #: Without ``capabilities:`` the robot moves and has no alert.
+    capabilities: Sequence[CapabilitySpec] = (CapabilitySpec(motion=MotionOptions()),)
+    fluents: Mapping[str, FluentSpec] = _NO_ITEMS
+    mission: Sequence[EntrySpec] = ()
+    formulas: FormulasSpec = FormulasSpec()
 
 
-def entry_field(shape: Any) -> Any:
-    """The optional field of a mission entry whose value has ``shape``: a :class:`_Spec` model
-    (``key:`` with nothing after it reads as an empty mapping, so that the message names the
-    missing keys) or an annotation such as :data:`Locations`."""
-    if isinstance(shape, type) and issubclass(shape, BaseModel):
-        return Annotated[shape | None, BeforeValidator(_empty_mapping)]
+def _null_is_empty(shape: Check) -> Check:
+    """The check of a mission entry's value: ``key:`` with nothing after it reads as an empty
+    mapping for mapping shapes (so that the message names the missing keys)."""
+    if isinstance(shape, Record):
+        return Record(shape.cls, shape.what, shape.keys, null_is_empty=True)
     return shape
 
 
-def mission_model(entries: Mapping[str, Any]) -> type[MissionSpec]:
-    """The model of a whole mission file whose entries may have the keys of ``entries`` (mission
-    key -> shape of its value, in the order error messages list them). O(number of keys)."""
-    fields: dict[str, Any] = {key: (entry_field(shape), None) for key, shape in entries.items()}
-    entry = create_model("EntrySpec", __base__=EntrySpec, **fields)
-    mission = Annotated[list[entry], BeforeValidator(_none_is_empty)]
-    return create_model(
-        "MissionSpec", __base__=MissionSpec, mission=(mission, Field(default_factory=list))
-    )
+class MissionSchema:
+    """The schema of a whole mission file; ``entries`` are the keys a mission entry may have,
+    in the order messages list them."""
 
+    __slots__ = ("entries", "record")
+
+    def __init__(self, entries: Mapping[str, Any]) -> None:
+        entry = EntryShape({key: _null_is_empty(check_of(shape))
+                            for key, shape in entries.items()})
+        self.entries = tuple(entries)
+        self.record = Record(MissionSpec, "a mission file", {
+            "name": Nullable(Text(not_empty=True, blank="the mission name is blank; describe it")),
+            "workspace": WorkspaceSpec.schema,
+            "regions": MappingOf(ListOf(CELL, min_length=1, null_is_empty=False)),
+            "capabilities": ListOf(CapabilityItem(), min_length=1, null_is_empty=False),
+            "fluents": MappingOf(FluentSpec.schema),
+            "mission": ListOf(entry),
+            "formulas": _null_is_empty(FormulasSpec.schema),
+        })
+
+    def validate(self, data: Any) -> MissionSpec:
+        """The file's plain data as a :class:`MissionSpec`; raises :class:`SchemaError` with
+        every problem found. Linear in the number of values."""
+        spec: MissionSpec = self.record.validate(data)
+        return spec
+
+
+def mission_model(entries: Mapping[str, Any]) -> MissionSchema:
+    """The schema of a whole mission file whose entries may have the keys of ``entries`` (mission
+    key -> shape of its value, in the order error messages list them). O(number of keys)."""
+    return MissionSchema(entries)
