@@ -4,6 +4,8 @@ and the schema of a whole file is built from the entry shapes it is given."""
 
 from __future__ import annotations
 
+import subprocess
+import sys
 from typing import Any
 
 import pytest
@@ -44,6 +46,12 @@ def test_values_are_not_coerced_and_unknown_keys_are_errors() -> None:
     assert _problems(validate, {**WORKSPACE, "start": [True, 0]}) == [
         Problem(("start",), "a cell is a [row, col] pair of integers, got [true, 0]")]
     assert WorkspaceSpec.schema.validate({**WORKSPACE, "cell_mm": 250}).cell_mm == 250.0
+    # what was read is read-only; a changed copy is made with replace
+    with pytest.raises(AttributeError, match="read-only"):
+        workspace.rows = 3  # type: ignore[misc]
+    moved = workspace.replace(start=(1, 1))
+    assert (moved.start, moved.rows, workspace.start) == ((1, 1), 2, (0, 0))
+    assert moved != workspace and moved == workspace.replace(start=(1, 1))
 
 
 def test_every_problem_is_found_and_missing_keys_name_what_is_needed() -> None:
@@ -115,3 +123,24 @@ def test_a_list_of_cells_checked_at_once_is_checked_as_item_by_item(items: list[
     if not expected_problems:
         assert result == one_by_one
         assert all(type(cell) is tuple for cell in result)
+
+
+def test_reading_a_mission_imports_no_validation_library() -> None:
+    """A fresh interpreter reads a good and a bad mission with no validation library loaded (it
+    was a large part of every command's start-up)."""
+    script = (
+        "import sys\n"
+        "from assured.planning.mission.compiler import WORKED_EXAMPLE, parse_mission\n"
+        "parse_mission(WORKED_EXAMPLE, 'good.yaml')\n"
+        "try:\n"
+        "    parse_mission('workspace: {rows: two}\\n', 'bad.yaml')\n"
+        "except ValueError as err:\n"
+        "    print(str(err).splitlines()[0])\n"
+        "print(sorted({m.split('.')[0] for m in sys.modules}\n"
+        "             & {'pydantic', 'pydantic_core', 'msgspec', 'attrs', 'cattrs'}))\n"
+    )
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                          timeout=120, check=True)
+    assert done.stdout.splitlines() == [
+        "bad.yaml:1:12: workspace: missing key 'cols' (workspace needs: rows, cols); add it",
+        "[]"]
