@@ -52,6 +52,7 @@ def test_values_are_not_coerced_and_unknown_keys_are_errors() -> None:
     moved = workspace.replace(start=(1, 1))
     assert (moved.start, moved.rows, workspace.start) == ((1, 1), 2, (0, 0))
     assert moved != workspace and moved == workspace.replace(start=(1, 1))
+    assert workspace == WorkspaceSpec(rows=2, cols=3, start=(0, 0))  # a default given or not
 
 
 def test_every_problem_is_found_and_missing_keys_name_what_is_needed() -> None:

@@ -319,29 +319,43 @@ _NO_ITEMS: Mapping[str, Any] = MappingProxyType({})
 
 class _Spec:
     """Base of the mappings of a mission file: read-only objects whose attributes are the
-    annotated names of the class (those with a class-level value are optional and default to
-    it). :func:`_record` sets ``schema``."""
+    annotated names of the class and its bases (those with a class-level value are optional and
+    default to it). :func:`_record` sets ``schema``."""
 
     schema: ClassVar[Record]
+    _names: ClassVar[tuple[str, ...]] = ()
+
+    def __init_subclass__(cls) -> None:
+        super().__init_subclass__()
+        # a class's own annotations (Python >= 3.10 never hands down those of a base)
+        own = tuple(name for name, annotation in cls.__annotations__.items()
+                    if not str(annotation).startswith("ClassVar"))
+        cls._names = (*cls._names, *own)
 
     def __init__(self, **values: Any) -> None:
+        unknown = set(values).difference(self._names)
+        if unknown:
+            raise TypeError(f"{type(self).__name__} has no attribute {', '.join(sorted(unknown))}")
         self.__dict__.update(values)
 
     def __setattr__(self, name: str, value: Any) -> None:
         raise AttributeError(f"{type(self).__name__} is read-only; use replace()")
 
+    def _values(self) -> dict[str, Any]:
+        return {name: getattr(self, name) for name in self._names}
+
     def __eq__(self, other: object) -> bool:
-        return type(other) is type(self) and vars(other) == vars(self)
+        return type(other) is type(self) and other._values() == self._values()
 
     __hash__ = None  # type: ignore[assignment]
 
     def __repr__(self) -> str:
-        given = ", ".join(f"{k}={v!r}" for k, v in vars(self).items())
+        given = ", ".join(f"{k}={v!r}" for k, v in self._values().items())
         return f"{type(self).__name__}({given})"
 
     def replace(self, **changes: Any) -> Self:
         """A copy with the attributes ``changes`` replaced."""
-        return type(self)(**{**vars(self), **changes})
+        return type(self)(**{**self._values(), **changes})
 
     def problem(self) -> str | None:
         """What is wrong with the keys together, once each is valid (None: nothing)."""
