@@ -1,5 +1,6 @@
-"""Schema errors of mission files as messages: each pydantic error at the YAML node it came from,
-with the key path, what was expected, the allowed or needed keys and the closest known key."""
+"""Schema errors of mission files as messages: each problem the schema finds, at the YAML node it
+came from, with the key path, what was expected, the allowed or needed keys and the closest known
+key."""
 
 from __future__ import annotations
 
