@@ -36,9 +36,11 @@ infinitely often and never ``g_j`` again, which violates ``(/\\ []<> a_i) -> (/\
   environment keeps it from, i.e. a controller that *tries*: the lasso shows how the
   environment still keeps it away.
 
-Costs: the fixpoint is O(n_W * n_g * n_Y * n_a * (|S| + |->|)) for n_W layers, n_g goals,
-n_Y iterations of ``nu Y`` and n_a assumptions (the same order as the solver); layers are
-recomputed on demand (a play touches few of them). The lasso search explores the product of
+Costs: each ``C_j(W_k)`` is the complement of the solver's ``mu Y`` for ``Z = !W_k``
+(:func:`keep_away`), about one pass over the arena, so the fixpoint is O(n_W * n_g * (|S| + |->|))
+for n_W layers and n_g goals; the rounds stop once ``W`` is the complement of the solver's
+winning region. A layer's play region and ranks cost O(n_a * (|S| + |->|)) for n_a assumptions
+and are computed on demand (a play touches few of them). The lasso search explores the product of
 the reachable game with the memory once (O(N + E) for its N nodes and E edges) and then looks
 for the shortest lasso by breadth-first searches from the nodes nearest to the start, pruned by
 the best lasso found so far and bounded by an edge budget (the first lasso of a greedy walk is
@@ -59,7 +61,7 @@ from assured.errors import AssuredError, GameTooLargeError, InputError
 from assured.planning.automata.lts import sorted_unique
 from assured.planning.game.arena import Game
 from assured.planning.logic.formula import Formula
-from assured.planning.synthesis.gr1 import UNRANKED, Arena, Solution
+from assured.planning.synthesis.gr1 import UNRANKED, Arena, Solution, mu_y
 
 __all__ = [
     "CounterStrategy",
@@ -67,6 +69,7 @@ __all__ = [
     "LassoKind",
     "counter_play",
     "counterstrategy",
+    "keep_away",
     "replay",
 ]
 
@@ -125,6 +128,8 @@ class CounterStrategy:
     goals: tuple[BoolArray, ...]
     assumptions: tuple[BoolArray, ...]
     _layers: dict[tuple[int, int], Layer] = field(default_factory=dict, repr=False)
+    #: the ``C_j(W_k)`` sets computed on the way (the layers are built on them)
+    _kept: dict[tuple[int, int], BoolArray] = field(default_factory=dict, repr=False)
 
     @property
     def losing(self) -> BoolArray:
@@ -141,9 +146,13 @@ class CounterStrategy:
         key = (k, j)
         found = self._layers.get(key)
         if found is None:
-            found = _keep_away(
-                self.arena, self.goals[j], self.assumptions, _epre(self.arena, self.approximants[k])
-            )
+            kept = self._kept.get(key)
+            if kept is None:
+                kept = self._kept[key] = keep_away(
+                    self.arena, self.goals[j], self.game.assumptions, self.approximants[k]
+                )
+            found = _layer(self.arena, self.goals[j], self.assumptions, self.approximants[k],
+                           kept)
             self._layers[key] = found
         return found
 
@@ -163,39 +172,48 @@ def _epre(arena: Arena, target: BoolArray) -> BoolArray:
     return result
 
 
-def _keep_away(
-    arena: Arena, goal: BoolArray, assumptions: tuple[BoolArray, ...], escape: BoolArray
-) -> Layer:
-    """``nu Y. /\\_i mu X. (!goal | escape) & epre(Y) & (a_i | epre(X))``, ``escape = epre(W)``.
+def keep_away(
+    arena: Arena, goal: BoolArray, assumptions: tuple[BoolArray, ...], lower: BoolArray
+) -> BoolArray:
+    """``C = nu Y. /\\_i mu X. (!goal | epre(W)) & epre(Y) & (a_i | epre(X))`` for ``W = lower``.
 
-    Each ``mu X`` is the environment's attractor to ``P & a_i`` (and to the deadlocks of ``P``,
-    which are in every ``epre``) through ``P``, with predecessor counters:
-    O(n_Y * n_a * (|S| + |->|)).
+    By duality (``epre(S) = !cpre(!S)``) ``C`` is the complement of the solver's
+    ``mu Y. \\/_i nu X. (goal & cpre(!W)) | cpre(Y) | (!a_i & cpre(X))``
+    (:func:`~assured.planning.synthesis.gr1.mu_y`), whose rounds are incremental: about one pass
+    over the arena, O(|S| + |->|), instead of one attractor per ``nu Y`` iteration.
+    ``assumptions`` are the game's (none: the attractor alone).
     """
-    n = arena.num_states
+    attracted, _, _ = mu_y(arena, goal & arena.cpre(~lower), assumptions)
+    result: BoolArray = ~attracted
+    return result
+
+
+def _layer(
+    arena: Arena, goal: BoolArray, assumptions: tuple[BoolArray, ...], lower: BoolArray,
+    kept: BoolArray,
+) -> Layer:
+    """The play region ``P = (!goal | epre(W)) & epre(C)`` of ``C = kept`` and the ranks of the
+    environment's attractors ``mu X`` to each ``a_i`` (and to the deadlocks) within ``P``:
+    O(n_a * (|S| + |->|))."""
     deadlock = _deadlocks(arena)
-    y = np.ones(n, dtype=bool)
-    while True:
-        inside = (~goal | escape) & _epre(arena, y)
-        new_y = inside.copy()
-        ranks: list[IntArray] = []
-        for assumption in assumptions:
-            reached, rank = arena.attractor(
-                inside & (assumption | deadlock), for_env=True, avoid=~inside
-            )
-            new_y &= reached
-            ranks.append(np.where(reached, rank, UNRANKED))
-        if np.array_equal(new_y, y):
-            return Layer(y, inside, tuple(ranks))
-        y = new_y
+    inside = (~goal | _epre(arena, lower)) & _epre(arena, kept)
+    ranks: list[IntArray] = []
+    for assumption in assumptions:
+        reached, rank = arena.attractor(
+            inside & (assumption | deadlock), for_env=True, avoid=~inside
+        )
+        ranks.append(np.where(reached, rank, UNRANKED))
+    return Layer(kept, inside, tuple(ranks))
 
 
 def counterstrategy(game: Game, solution: Solution) -> CounterStrategy:
     """The environment's strategy for a game the controller loses from its initial state.
 
-    Computes the layers of the dual fixpoint (module docstring) and checks that they make up
-    exactly the complement of the solver's winning region, so that the two fixpoints confirm
-    each other. Raises :class:`InputError` when the controller wins from the initial state.
+    Computes the layers of the dual fixpoint (module docstring), each ``C_j(W_k)`` by
+    :func:`keep_away`, until they make up the complement of the solver's winning region ``Z``:
+    a layer that meets ``Z``, or a fixpoint short of its complement, would mean that the two
+    fixpoints disagree (an internal error). Raises :class:`InputError` when the controller wins
+    from the initial state.
     """
     if solution.realizable(game.initial):
         raise InputError(
@@ -206,33 +224,34 @@ def counterstrategy(game: Game, solution: Solution) -> CounterStrategy:
     n = arena.num_states
     goals = tuple(game.guarantees)
     assumptions = tuple(game.assumptions) or (np.ones(n, dtype=bool),)
+    losing = ~solution.winning
     approximants: list[BoolArray] = [np.zeros(n, dtype=bool)]
     layer_of = np.full(n, -1, dtype=np.int64)
     goal_of = np.full(n, -1, dtype=np.int64)
-    while True:
+    kept_sets: dict[tuple[int, int], BoolArray] = {}
+    while not np.array_equal(approximants[-1], losing):
         w = approximants[-1]
-        escape = _epre(arena, w)
         new_w = w.copy()
         k = len(approximants) - 1
         for j, goal in enumerate(goals):
-            kept = _keep_away(arena, goal, assumptions, escape).keep_away
+            kept = kept_sets[k, j] = keep_away(arena, goal, game.assumptions, w)
             fresh = kept & ~new_w
             goal_of[fresh] = j
             new_w |= kept
-        if np.array_equal(new_w, w):
-            break
+            if np.array_equal(new_w, losing):
+                break  # every later goal adds nothing: no state is left to be fresh
+        if np.array_equal(new_w, w) or bool(np.any(new_w & solution.winning)):
+            raise _InternalError(
+                "internal error: the environment's fixpoint disagrees with the solver's winning "
+                f"region on {int(np.sum(new_w == solution.winning))} states; please "
+                "report this with the mission file"
+            )
         layer_of[new_w & ~w] = k
         approximants.append(new_w)
-    if not np.array_equal(approximants[-1], ~solution.winning):
-        raise _InternalError(
-            "internal error: the environment's fixpoint disagrees with the solver's winning "
-            f"region on {int(np.sum(approximants[-1] == solution.winning))} states; please "
-            "report this with the mission file"
-        )
     forced, forced_rank = arena.attractor(_deadlocks(arena), for_env=True)
     return CounterStrategy(
         game, arena, tuple(approximants), layer_of, goal_of, forced, forced_rank, goals,
-        assumptions,
+        assumptions, _kept=kept_sets,
     )
 
 
@@ -317,9 +336,32 @@ def _game_csr(game: Game) -> tuple[IntArray, IntArray, IntArray]:
 
 Node = tuple[int, int, int, int]  # (game state, layer k, goal j, assumption i)
 
+#: Dense node-id tables up to this many (state, memory) codes; beyond, a dict.
+DENSE_NODE_LIMIT = 1 << 25
+
+
+@dataclass(frozen=True, eq=False)
+class _Nodes:
+    """Nodes of the product of the game with the strategy's memory, one per position."""
+
+    state: IntArray
+    k: IntArray
+    j: IntArray
+    i: IntArray
+
+    @classmethod
+    def one(cls, node: Node) -> _Nodes:
+        state, k, j, i = (np.array([value], dtype=np.int64) for value in node)
+        return cls(state, k, j, i)
+
+    def at(self, position: int) -> Node:
+        return (int(self.state[position]), int(self.k[position]), int(self.j[position]),
+                int(self.i[position]))
+
 
 class _Play:
-    """The product of the game with the strategy's memory, as the lasso search sees it."""
+    """The product of the game with the strategy's memory, as the lasso search sees it; every
+    step works on a whole array of nodes at once (a frontier of the search)."""
 
     def __init__(self, strategy: CounterStrategy) -> None:
         self.strategy = strategy
@@ -335,55 +377,88 @@ class _Play:
         np.cumsum(np.bincount(src, minlength=game.num_states), out=self.offsets[1:])
         self.owner_env = arena.owner_env
         self.safe = ~strategy.forced
+        self.assumption_table = np.stack(strategy.assumptions)
         self._distance: dict[int, IntArray] = {}
 
     def moves(self, state: int) -> list[tuple[int, int]]:
         lo, hi = int(self.offsets[state]), int(self.offsets[state + 1])
         return list(zip(self.act[lo:hi].tolist(), self.dst[lo:hi].tolist(), strict=True))
 
-    def normalise(self, node: Node) -> Node:
-        """Memory update on arriving in a state: drop to its layer, skip met assumptions."""
-        state, k, j, i = node
+    def moves_of(self, states: IntArray) -> tuple[IntArray, IntArray, IntArray]:
+        """``(position in states, action, target)`` of every move out of ``states``, by state and
+        then by action."""
+        lo = self.offsets[states]
+        degree = self.offsets[states + 1] - lo
+        owner = np.repeat(np.arange(len(states)), degree)
+        position = np.arange(len(owner)) + np.repeat(lo - (np.cumsum(degree) - degree), degree)
+        return owner, self.act[position], self.dst[position]
+
+    def normalise_all(
+        self, state: IntArray, k: IntArray, j: IntArray, i: IntArray
+    ) -> _Nodes:
+        """Memory update on arriving in ``state``: drop to its layer, skip met assumptions."""
         strategy = self.strategy
-        own = int(strategy.layer_of[state])
-        if own < 0:
+        own = strategy.layer_of[state]
+        if np.any(own < 0):
             raise _InternalError(
-                f"internal error: the environment's play reached game state {state}, from which "
-                "the controller wins; please report this with the mission file"
+                "internal error: the environment's play reached game state "
+                f"{int(state[np.argmax(own < 0)])}, from which the controller wins; please "
+                "report this with the mission file"
             )
-        if own < k:
-            k, j = own, int(strategy.goal_of[state])
+        lower = own < k
+        k = np.where(lower, own, k)
+        j = np.where(lower, strategy.goal_of[state], j)
         count = len(strategy.assumptions)
+        going = np.ones(len(state), dtype=bool)
         for _ in range(count):
-            if not strategy.assumptions[i][state]:
+            going &= self.assumption_table[i, state]
+            if not going.any():
                 break
-            i = (i + 1) % count
-        return (state, k, j, i)
+            i = np.where(going, (i + 1) % count, i)
+        return _Nodes(state, k, j, i)
 
-    def allowed(self, node: Node) -> list[tuple[int, int]]:
-        """The moves of the strategy (environment) or the moves it allows (controller)."""
+    def normalise(self, node: Node) -> Node:
         state, k, j, i = node
+        one = np.array([0], dtype=np.int64)
+        return self.normalise_all(one + state, one + k, one + j, one + i).at(0)
+
+    def allowed_all(self, nodes: _Nodes) -> tuple[IntArray, IntArray, IntArray]:
+        """``(position in nodes, action, target)`` of the strategy's moves (environment) or the
+        moves it allows (controller) in every node."""
         strategy = self.strategy
-        layer = strategy.layer(k, j)
-        rank = layer.ranks[i]
-        here = int(rank[state])
-        lower = strategy.approximants[k]
-        moves = self.moves(state)
-
-        def keeps(target: int) -> bool:
-            if strategy.goals[j][state]:
-                return bool(lower[target])
-            if here != UNRANKED and here > 0:
-                return int(rank[target]) < here
-            return bool(layer.keep_away[target])
-
-        kept = [m for m in moves if keeps(m[1])]
-        if (not self.owner_env[state] and len(kept) != len(moves)) or (moves and not kept):
+        owner, act, dst = self.moves_of(nodes.state)
+        src = nodes.state[owner]
+        goals, count = len(strategy.goals), len(strategy.assumptions)
+        memory = (nodes.k[owner] * goals + nodes.j[owner]) * count + nodes.i[owner]
+        keep = np.zeros(len(owner), dtype=bool)
+        for code in np.unique(memory).tolist():
+            k, rest = divmod(code, goals * count)
+            j, i = divmod(rest, count)
+            layer = strategy.layer(k, j)
+            rank = layer.ranks[i]
+            chosen = memory == code
+            here, there = src[chosen], dst[chosen]
+            held = rank[here]
+            keep[chosen] = np.where(
+                strategy.goals[j][here], strategy.approximants[k][there],
+                np.where((held != UNRANKED) & (held > 0), rank[there] < held,
+                         layer.keep_away[there]),
+            )
+        size = len(nodes.state)
+        total = np.bincount(owner, minlength=size)
+        kept = np.bincount(owner[keep], minlength=size)
+        broken = (~self.owner_env[nodes.state] & (kept != total)) | ((total > 0) & (kept == 0))
+        if broken.any():
+            state, k, j, i = nodes.at(int(np.argmax(broken)))
             raise _InternalError(
                 f"internal error: the environment's strategy has no move in game state {state} "
                 f"(layer {k}, goal {j}, assumption {i}); please report this with the mission file"
             )
-        return kept
+        return owner[keep], act[keep], dst[keep]
+
+    def allowed(self, node: Node) -> list[tuple[int, int]]:
+        _, act, dst = self.allowed_all(_Nodes.one(node))
+        return list(zip(act.tolist(), dst.tolist(), strict=True))
 
     def distance(self, goal: int) -> IntArray:
         """Moves to the nearest safe ``g_goal`` state if both players cooperated (BFS)."""
@@ -405,17 +480,25 @@ class _Play:
         self._distance[goal] = distance
         return distance
 
-    def successors(self, node: Node) -> list[tuple[int, Node]]:
+    def successors_all(self, nodes: _Nodes) -> tuple[IntArray, IntArray, _Nodes]:
         """Liveness mode: the environment plays its strategy, the controller stays safe and
-        takes the moves that bring it nearest to the goal the environment keeps it from."""
-        state, _, j, _ = node
-        moves = self.allowed(node)
-        if not self.owner_env[state]:
-            moves = [m for m in moves if self.safe[m[1]]]
-            distance = self.distance(j)
-            best = min(int(distance[t]) for _, t in moves)
-            moves = [m for m in moves if int(distance[m[1]]) == best]
-        return [(a, self.normalise((t, node[1], node[2], node[3]))) for a, t in moves]
+        takes the moves that bring it nearest to the goal the environment keeps it from.
+        ``(position in nodes, action, successor node)``, by node and then by action."""
+        owner, act, dst = self.allowed_all(nodes)
+        controller = ~self.owner_env[nodes.state[owner]]
+        if controller.any():
+            goal = nodes.j[owner]
+            distance = np.full(len(dst), UNRANKED, dtype=np.int64)
+            for j in np.unique(goal[controller]).tolist():
+                chosen = controller & (goal == j)
+                distance[chosen] = self.distance(j)[dst[chosen]]
+            candidate = controller & self.safe[dst]
+            best = np.full(len(nodes.state), UNRANKED, dtype=np.int64)
+            np.minimum.at(best, owner[candidate], distance[candidate])
+            keep = ~controller | (candidate & (distance == best[owner]))
+            owner, act, dst = owner[keep], act[keep], dst[keep]
+        after = self.normalise_all(dst, nodes.k[owner], nodes.j[owner], nodes.i[owner])
+        return owner, act, after
 
 
 def counter_play(
@@ -434,13 +517,14 @@ def counter_play(
     root = play.normalise(
         (start, int(strategy.layer_of[start]), int(strategy.goal_of[start]), 0)
     )
-    nodes, succ, parent = _explore(play, root, max_nodes)
-    prefix_end, cycle = _shortest_lasso(nodes, succ, parent, search_budget)
-    path = _path_to(prefix_end, parent)
+    graph = _explore(play, root, max_nodes)
+    prefix_end, cycle = _shortest_lasso(graph, search_budget)
+    path = graph.path_to(prefix_end)
+    node_state = graph.nodes.state
     prefix_actions = [a for a, _ in path]
-    states = [nodes[0][0], *(nodes[v][0] for _, v in path)]
+    states = [int(node_state[0]), *(int(node_state[v]) for _, v in path)]
     loop_actions = [a for a, _ in cycle]
-    states += [nodes[v][0] for _, v in cycle][:-1]
+    states += [int(node_state[v]) for _, v in cycle][:-1]
     # Unroll the loop until it begins where the controller is to move (the robot at rest):
     # the same run, read more easily.
     shift = next(
@@ -452,7 +536,7 @@ def counter_play(
         prefix_actions += loop_actions[:shift]
         loop_actions = loop_actions[shift:] + loop_actions[:shift]
     names = game.actions
-    j = nodes[prefix_end][2]
+    j = int(graph.nodes.j[prefix_end])
     return Lasso(
         tuple(names[a] for a in prefix_actions), tuple(names[a] for a in loop_actions),
         "liveness", tuple(states), j, game.guarantee_formulas[j],
@@ -480,79 +564,131 @@ def _forced_play(strategy: CounterStrategy) -> Lasso:
     return Lasso(tuple(actions), (), kind, tuple(states))
 
 
-def _explore(
-    play: _Play, root: Node, max_nodes: int
-) -> tuple[list[Node], list[list[tuple[int, int]]], list[tuple[int, int]]]:
-    """Breadth-first exploration of the product from ``root``: nodes, successor lists of
-    ``(action, node id)`` and BFS parents ``(action, parent id)`` (``(-1, -1)`` for the root)."""
-    index: dict[Node, int] = {root: 0}
-    nodes = [root]
-    succ: list[list[tuple[int, int]]] = []
-    parent: list[tuple[int, int]] = [(-1, -1)]
-    head = 0
-    while head < len(nodes):
-        node = nodes[head]
-        row: list[tuple[int, int]] = []
-        for action, nxt in play.successors(node):
-            target = index.get(nxt)
-            if target is None:
-                target = index[nxt] = len(nodes)
-                if target >= max_nodes:
-                    raise GameTooLargeError(
-                        f"the environment's play has more than {max_nodes} (state, memory) "
-                        "nodes to search; explain a smaller mission (e.g. its core alone)"
-                    )
-                nodes.append(nxt)
-                parent.append((action, head))
-            row.append((action, target))
-        if not row:
+@dataclass(frozen=True, eq=False)
+class _Graph:
+    """The explored product: nodes numbered in breadth-first order, each with its BFS parent
+    ``(action, node)`` (``(-1, -1)`` for the root) and depth, and its successors in CSR arrays
+    (``succ_offsets``, ``succ_act``, ``succ_node``), by node and then by action."""
+
+    nodes: _Nodes
+    parent_act: IntArray
+    parent_node: IntArray
+    depth: IntArray
+    succ_offsets: IntArray
+    succ_act: IntArray
+    succ_node: IntArray
+
+    def path_to(self, target: int) -> list[tuple[int, int]]:
+        """``(action, node)`` steps of the BFS tree path from the root to ``target``."""
+        steps: list[tuple[int, int]] = []
+        node = target
+        while node != 0:
+            steps.append((int(self.parent_act[node]), node))
+            node = int(self.parent_node[node])
+        steps.reverse()
+        return steps
+
+
+def _explore(play: _Play, root: Node, max_nodes: int) -> _Graph:
+    """Breadth-first exploration of the product from ``root``, one whole frontier at a time:
+    the same numbering as a node-by-node search (new nodes in order of first discovery)."""
+    strategy = play.strategy
+    goals, count = len(strategy.goals), len(strategy.assumptions)
+    memories = len(strategy.approximants) * goals * count
+    size = strategy.arena.num_states * memories
+    dense = np.full(size, -1, dtype=np.int64) if size <= DENSE_NODE_LIMIT else None
+    known: dict[int, int] = {}
+
+    def encode(nodes: _Nodes) -> IntArray:
+        code: IntArray = nodes.state * memories + (nodes.k * goals + nodes.j) * count + nodes.i
+        return code
+
+    def lookup(codes: IntArray) -> IntArray:
+        if dense is not None:
+            return dense[codes]
+        return np.array([known.get(c, -1) for c in codes.tolist()], dtype=np.int64)
+
+    def remember(codes: IntArray, ids: IntArray) -> None:
+        if dense is not None:
+            dense[codes] = ids
+        else:
+            known.update(zip(codes.tolist(), ids.tolist(), strict=True))
+
+    frontier = _Nodes.one(root)
+    remember(encode(frontier), np.zeros(1, dtype=np.int64))
+    layers: list[_Nodes] = [frontier]
+    parent_act = [np.full(1, -1, dtype=np.int64)]
+    parent_node = [np.full(1, -1, dtype=np.int64)]
+    depth = [np.zeros(1, dtype=np.int64)]
+    degrees: list[IntArray] = []
+    succ_act: list[IntArray] = []
+    succ_node: list[IntArray] = []
+    first, total, level = 0, 1, 0
+    while len(frontier.state):
+        owner, act, after = play.successors_all(frontier)
+        degree = np.bincount(owner, minlength=len(frontier.state))
+        if np.any(degree == 0):
             raise _InternalError(
-                f"internal error: the environment's play stops in game state {node[0]}, which "
-                "the controller should be able to leave safely; please report this"
+                "internal error: the environment's play stops in game state "
+                f"{int(frontier.state[np.argmax(degree == 0)])}, which the controller should be "
+                "able to leave safely; please report this"
             )
-        succ.append(row)
-        head += 1
-    return nodes, succ, parent
+        codes = encode(after)
+        found = lookup(codes)
+        fresh = np.flatnonzero(found < 0)
+        new_codes, first_seen = np.unique(codes[fresh], return_index=True)
+        order = np.argsort(first_seen)
+        new_codes, where = new_codes[order], fresh[first_seen[order]]
+        if total + len(new_codes) > max_nodes:
+            raise GameTooLargeError(
+                f"the environment's play has more than {max_nodes} (state, memory) "
+                "nodes to search; explain a smaller mission (e.g. its core alone)"
+            )
+        remember(new_codes, total + np.arange(len(new_codes), dtype=np.int64))
+        found[fresh] = lookup(codes[fresh])
+        degrees.append(degree)
+        succ_act.append(act)
+        succ_node.append(found)
+        level += 1
+        frontier = _Nodes(after.state[where], after.k[where], after.j[where], after.i[where])
+        layers.append(frontier)
+        parent_act.append(act[where])
+        parent_node.append(first + owner[where])
+        depth.append(np.full(len(where), level, dtype=np.int64))
+        first = total
+        total += len(where)
+    offsets = np.zeros(total + 1, dtype=np.int64)
+    np.cumsum(np.concatenate(degrees), out=offsets[1:])
+    nodes = _Nodes(*(np.concatenate([getattr(layer, name) for layer in layers])
+                     for name in ("state", "k", "j", "i")))
+    return _Graph(
+        nodes, np.concatenate(parent_act), np.concatenate(parent_node), np.concatenate(depth),
+        offsets, np.concatenate(succ_act), np.concatenate(succ_node),
+    )
 
 
-def _path_to(target: int, parent: list[tuple[int, int]]) -> list[tuple[int, int]]:
-    """``(action, node)`` steps of the BFS tree path from the root to ``target``."""
-    steps: list[tuple[int, int]] = []
-    node = target
-    while node != 0:
-        action, previous = parent[node]
-        steps.append((action, node))
-        node = previous
-    steps.reverse()
-    return steps
-
-
-def _shortest_lasso(
-    nodes: list[Node],
-    succ: list[list[tuple[int, int]]],
-    parent: list[tuple[int, int]],
-    budget: int,
-) -> tuple[int, list[tuple[int, int]]]:
+def _shortest_lasso(graph: _Graph, budget: int) -> tuple[int, list[tuple[int, int]]]:
     """``(v, cycle)`` with the BFS path to ``v`` plus the cycle ``v -> ... -> v`` as short as
     found: a greedy walk gives the first lasso, then BFS from each node in order of depth,
     cut off by the best total so far, improves it until the edge budget is spent."""
-    depth = [0] * len(nodes)
-    for v in range(1, len(nodes)):
-        depth[v] = depth[parent[v][1]] + 1
+    depth = graph.depth.tolist()
+    offsets = graph.succ_offsets.tolist()
+    acts = graph.succ_act.tolist()
+    targets = graph.succ_node.tolist()
     # greedy walk: follow the first successor until a node repeats
     seen: dict[int, int] = {}
     walk: list[tuple[int, int]] = []
     node = 0
     while node not in seen:
         seen[node] = len(walk)
-        action, nxt = succ[node][0]
-        walk.append((action, nxt))
-        node = nxt
+        first = offsets[node]
+        walk.append((acts[first], targets[first]))
+        node = targets[first]
     cycle = walk[seen[node]:]
     best_v, best_cycle = node, cycle
     best = depth[node] + len(cycle)
     spent = 0
-    for v in sorted(range(len(nodes)), key=depth.__getitem__):
+    for v in range(len(depth)):  # node ids are in order of depth
         if depth[v] + 1 >= best or spent > budget:
             break
         limit = best - depth[v] - 1  # cycles longer than this cannot improve
@@ -563,7 +699,8 @@ def _shortest_lasso(
             here, length = queue.popleft()
             if length >= limit:
                 break
-            for action, nxt in succ[here]:
+            for edge in range(offsets[here], offsets[here + 1]):
+                action, nxt = acts[edge], targets[edge]
                 spent += 1
                 if nxt == v:
                     back[v] = (action, here)

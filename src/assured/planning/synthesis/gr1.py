@@ -170,12 +170,7 @@ def solve(game: Game, *, progress: Callable[[int], None] | None = None) -> Solut
         masks: list[IntArray] = []
         new_z = z.copy()
         for goal in goals:
-            start = goal & cpre_z & z
-            if not assumptions:
-                y, rank = arena.attractor(start)
-                mask = np.zeros(n, dtype=np.int64)
-            else:
-                y, rank, mask = _mu_y_with_assumptions(arena, start, assumptions)
+            y, rank, mask = mu_y(arena, goal & cpre_z & z, assumptions)
             ranks.append(rank)
             masks.append(mask)
             new_z &= y
@@ -189,6 +184,23 @@ def solve(game: Game, *, progress: Callable[[int], None] | None = None) -> Solut
         ranks += [np.full(n, UNRANKED, dtype=np.int64)] * (len(goals) - len(ranks))
         masks += [np.zeros(n, dtype=np.int64)] * (len(goals) - len(masks))
     return Solution(z, tuple(ranks), tuple(masks), iterations, arena)
+
+
+def mu_y(
+    arena: Arena, start: BoolArray, assumptions: tuple[BoolArray, ...]
+) -> tuple[BoolArray, IntArray, IntArray]:
+    """``mu Y. \\/_i nu X. start | cpre(Y) | (!a_i & cpre(X))`` (``start | cpre(Y)`` without
+    assumptions, an attractor) with each state's rank and ``nu X`` mask (see :class:`Solution`).
+
+    The solver calls it with ``start = g_j & cpre(Z)``; its complement with
+    ``Z = !W`` is the environment's ``C_j(W)``
+    (:mod:`assured.planning.synthesis.counterstrategy`). O(|S| + |->|) without assumptions,
+    about that with them (:func:`_mu_y_with_assumptions`).
+    """
+    if not assumptions:
+        y, rank = arena.attractor(start)
+        return y, rank, np.zeros(arena.num_states, dtype=np.int64)
+    return _mu_y_with_assumptions(arena, start, assumptions)
 
 
 def _mu_y_with_assumptions(
