@@ -500,21 +500,22 @@ def explain(
     """Why MISSION is unrealizable: a minimal core of its entries, the cause in plain words, and
     the environment's winning play (a lasso). Exit 0 when explained, and 0 with a note when the
     mission is realizable (nothing to explain)."""
+    from assured.planning.explain.core import whole_check
     from assured.planning.explain.drawing import draw_png as draw_explanation
     from assured.planning.explain.explanation import explain as explain_mission
     from assured.planning.mission.compiler import load_mission
-    from assured.planning.synthesis.pipeline import synthesize
 
     with clean_errors():
         loaded = load_mission(mission)
-        if synthesize(loaded.problem, max_states=max_states).realizable:
+        whole = whole_check(loaded.problem, max_states=max_states)
+        if whole.realizable:
             if as_json:
                 print(json.dumps({"name": loaded.name, "realizable": True, "explanation": None}))
             else:
                 out.print(f"{loaded.name}: realizable, nothing to explain (assured synth "
                           "writes its controller)", markup=False)
             return
-        explanation = explain_mission(loaded, max_states=max_states)
+        explanation = explain_mission(loaded, max_states=max_states, whole=whole)
         files = []
         if png is not None:
             files.append(str(draw_explanation(loaded, explanation, png)))

@@ -38,6 +38,7 @@ from assured.planning.mission.compiler import IN_ZONE_FLUENT, Mission
 from assured.planning.mission.environment import cell_of_action
 from assured.planning.synthesis.counterstrategy import Lasso, counter_play, counterstrategy
 from assured.planning.synthesis.gr1 import Solution
+from assured.planning.synthesis.pipeline import SynthesisResult
 from assured.workspace.grid import Cell, Grid
 
 __all__ = ["Explanation", "explain"]
@@ -131,7 +132,10 @@ def _wrapped(text: str, first: str, rest: str | None = None) -> list[str]:
 # explain
 # ==================================================================================================
 def explain(
-    subject: Mission | ControlProblem, *, max_states: int = config.MAX_GAME_STATES
+    subject: Mission | ControlProblem,
+    *,
+    max_states: int = config.MAX_GAME_STATES,
+    whole: SynthesisResult | None = None,
 ) -> Explanation:
     """Explain why ``subject`` has no controller: its core, the environment's play, the causes.
 
@@ -143,7 +147,8 @@ def explain(
     situation in which every action is forbidden. The grid is the mission's, or inferred from the
     environment's actions when a bare :class:`ControlProblem` is given.
 
-    Raises :class:`InputError` when the mission is realizable.
+    ``whole`` is :func:`~assured.planning.explain.core.whole_check` of the problem when the
+    caller has run it already. Raises :class:`InputError` when the mission is realizable.
     """
     grid: Grid | None
     if isinstance(subject, Mission):
@@ -157,7 +162,7 @@ def explain(
             "assured.planning.explain.nonblocking.explain_blocking"
         )
     began = time.perf_counter()
-    core = find_core(problem, max_states=max_states)
+    core = find_core(problem, max_states=max_states, whole=whole)
     solution = core.result.solution
     assert isinstance(solution, Solution)  # a GR(1) problem has a GR(1) solution
     strategy = counterstrategy(core.result.game, solution)
