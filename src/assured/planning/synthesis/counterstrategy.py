@@ -429,14 +429,16 @@ class _Play:
         owner, act, dst = self.moves_of(nodes.state)
         src = nodes.state[owner]
         goals, count = len(strategy.goals), len(strategy.assumptions)
-        memory = (nodes.k[owner] * goals + nodes.j[owner]) * count + nodes.i[owner]
+        memory = ((nodes.k * goals + nodes.j) * count + nodes.i)[owner]
+        codes = sorted_unique(memory)
+        single = len(codes) == 1
         keep = np.zeros(len(owner), dtype=bool)
-        for code in np.unique(memory).tolist():
+        for code in codes.tolist():
             k, rest = divmod(code, goals * count)
             j, i = divmod(rest, count)
             layer = strategy.layer(k, j)
             rank = layer.ranks[i]
-            chosen = memory == code
+            chosen = slice(None) if single else memory == code
             here, there = src[chosen], dst[chosen]
             held = rank[here]
             keep[chosen] = np.where(
@@ -489,7 +491,7 @@ class _Play:
         if controller.any():
             goal = nodes.j[owner]
             distance = np.full(len(dst), UNRANKED, dtype=np.int64)
-            for j in np.unique(goal[controller]).tolist():
+            for j in sorted_unique(goal[controller]).tolist():
                 chosen = controller & (goal == j)
                 distance[chosen] = self.distance(j)[dst[chosen]]
             candidate = controller & self.safe[dst]
@@ -517,14 +519,13 @@ def counter_play(
     root = play.normalise(
         (start, int(strategy.layer_of[start]), int(strategy.goal_of[start]), 0)
     )
-    graph = _explore(play, root, max_nodes)
+    graph = _Graph(play, root, max_nodes)
     prefix_end, cycle = _shortest_lasso(graph, search_budget)
     path = graph.path_to(prefix_end)
-    node_state = graph.nodes.state
     prefix_actions = [a for a, _ in path]
-    states = [int(node_state[0]), *(int(node_state[v]) for _, v in path)]
+    states = [graph.state(0), *(graph.state(v) for _, v in path)]
     loop_actions = [a for a, _ in cycle]
-    states += [int(node_state[v]) for _, v in cycle][:-1]
+    states += [graph.state(v) for _, v in cycle][:-1]
     # Unroll the loop until it begins where the controller is to move (the robot at rest):
     # the same run, read more easily.
     shift = next(
@@ -536,7 +537,7 @@ def counter_play(
         prefix_actions += loop_actions[:shift]
         loop_actions = loop_actions[shift:] + loop_actions[:shift]
     names = game.actions
-    j = int(graph.nodes.j[prefix_end])
+    j = graph.goal(prefix_end)
     return Lasso(
         tuple(names[a] for a in prefix_actions), tuple(names[a] for a in loop_actions),
         "liveness", tuple(states), j, game.guarantee_formulas[j],
@@ -564,68 +565,66 @@ def _forced_play(strategy: CounterStrategy) -> Lasso:
     return Lasso(tuple(actions), (), kind, tuple(states))
 
 
-@dataclass(frozen=True, eq=False)
 class _Graph:
-    """The explored product: nodes numbered in breadth-first order, each with its BFS parent
-    ``(action, node)`` (``(-1, -1)`` for the root) and depth, and its successors in CSR arrays
-    (``succ_offsets``, ``succ_act``, ``succ_node``), by node and then by action."""
+    """The product explored breadth first from ``root``, one whole frontier at a time and only
+    as deep as the lasso search asks (:meth:`expand`): nodes are numbered in breadth-first
+    order (new nodes in order of first discovery, as a node-by-node search numbers them), each
+    with its BFS parent ``(action, node)`` (``(-1, -1)`` for the root) and depth; the
+    successors ``(action, node)`` of an expanded node ``v`` are ``acts[e], targets[e]`` for
+    ``e`` in ``range(offsets[v], offsets[v + 1])``, by action."""
 
-    nodes: _Nodes
-    parent_act: IntArray
-    parent_node: IntArray
-    depth: IntArray
-    succ_offsets: IntArray
-    succ_act: IntArray
-    succ_node: IntArray
+    def __init__(self, play: _Play, root: Node, max_nodes: int) -> None:
+        self.play = play
+        self.max_nodes = max_nodes
+        strategy = play.strategy
+        self._goals, self._count = len(strategy.goals), len(strategy.assumptions)
+        self._memories = len(strategy.approximants) * self._goals * self._count
+        size = strategy.arena.num_states * self._memories
+        self._dense = np.full(size, -1, dtype=np.int64) if size <= DENSE_NODE_LIMIT else None
+        self._known: dict[int, int] = {}
+        self.frontier = _Nodes.one(root)
+        self._remember(self._encode(self.frontier), np.zeros(1, dtype=np.int64))
+        self.layers: list[_Nodes] = [self.frontier]
+        self.depth: list[int] = [0]
+        self.parent: list[tuple[int, int]] = [(-1, -1)]
+        self.offsets: list[int] = [0]
+        self.acts: list[int] = []
+        self.targets: list[int] = []
+        self.expanded = 0  # layers 0 .. expanded - 1 have their successors
+        self._first = 0  # id of the frontier's first node
+        self._columns: dict[str, IntArray] = {}
 
-    def path_to(self, target: int) -> list[tuple[int, int]]:
-        """``(action, node)`` steps of the BFS tree path from the root to ``target``."""
-        steps: list[tuple[int, int]] = []
-        node = target
-        while node != 0:
-            steps.append((int(self.parent_act[node]), node))
-            node = int(self.parent_node[node])
-        steps.reverse()
-        return steps
+    @property
+    def complete(self) -> bool:
+        return len(self.frontier.state) == 0
 
-
-def _explore(play: _Play, root: Node, max_nodes: int) -> _Graph:
-    """Breadth-first exploration of the product from ``root``, one whole frontier at a time:
-    the same numbering as a node-by-node search (new nodes in order of first discovery)."""
-    strategy = play.strategy
-    goals, count = len(strategy.goals), len(strategy.assumptions)
-    memories = len(strategy.approximants) * goals * count
-    size = strategy.arena.num_states * memories
-    dense = np.full(size, -1, dtype=np.int64) if size <= DENSE_NODE_LIMIT else None
-    known: dict[int, int] = {}
-
-    def encode(nodes: _Nodes) -> IntArray:
-        code: IntArray = nodes.state * memories + (nodes.k * goals + nodes.j) * count + nodes.i
+    def _encode(self, nodes: _Nodes) -> IntArray:
+        code: IntArray = (nodes.state * self._memories
+                          + (nodes.k * self._goals + nodes.j) * self._count + nodes.i)
         return code
 
-    def lookup(codes: IntArray) -> IntArray:
-        if dense is not None:
-            return dense[codes]
-        return np.array([known.get(c, -1) for c in codes.tolist()], dtype=np.int64)
+    def _lookup(self, codes: IntArray) -> IntArray:
+        if self._dense is not None:
+            return self._dense[codes]
+        return np.array([self._known.get(c, -1) for c in codes.tolist()], dtype=np.int64)
 
-    def remember(codes: IntArray, ids: IntArray) -> None:
-        if dense is not None:
-            dense[codes] = ids
+    def _remember(self, codes: IntArray, ids: IntArray) -> None:
+        if self._dense is not None:
+            self._dense[codes] = ids
         else:
-            known.update(zip(codes.tolist(), ids.tolist(), strict=True))
+            self._known.update(zip(codes.tolist(), ids.tolist(), strict=True))
 
-    frontier = _Nodes.one(root)
-    remember(encode(frontier), np.zeros(1, dtype=np.int64))
-    layers: list[_Nodes] = [frontier]
-    parent_act = [np.full(1, -1, dtype=np.int64)]
-    parent_node = [np.full(1, -1, dtype=np.int64)]
-    depth = [np.zeros(1, dtype=np.int64)]
-    degrees: list[IntArray] = []
-    succ_act: list[IntArray] = []
-    succ_node: list[IntArray] = []
-    first, total, level = 0, 1, 0
-    while len(frontier.state):
-        owner, act, after = play.successors_all(frontier)
+    def expand(self, level: int) -> bool:
+        """Expand the layers up to ``level``; False when the product has no such layer."""
+        while self.expanded <= level:
+            if self.complete:
+                return False
+            self._expand_frontier()
+        return True
+
+    def _expand_frontier(self) -> None:
+        frontier, total = self.frontier, len(self.depth)
+        owner, act, after = self.play.successors_all(frontier)
         degree = np.bincount(owner, minlength=len(frontier.state))
         if np.any(degree == 0):
             raise _InternalError(
@@ -633,62 +632,85 @@ def _explore(play: _Play, root: Node, max_nodes: int) -> _Graph:
                 f"{int(frontier.state[np.argmax(degree == 0)])}, which the controller should be "
                 "able to leave safely; please report this"
             )
-        codes = encode(after)
-        found = lookup(codes)
+        codes = self._encode(after)
+        found = self._lookup(codes)
         fresh = np.flatnonzero(found < 0)
         new_codes, first_seen = np.unique(codes[fresh], return_index=True)
         order = np.argsort(first_seen)
         new_codes, where = new_codes[order], fresh[first_seen[order]]
-        if total + len(new_codes) > max_nodes:
+        if total + len(new_codes) > self.max_nodes:
             raise GameTooLargeError(
-                f"the environment's play has more than {max_nodes} (state, memory) "
+                f"the environment's play has more than {self.max_nodes} (state, memory) "
                 "nodes to search; explain a smaller mission (e.g. its core alone)"
             )
-        remember(new_codes, total + np.arange(len(new_codes), dtype=np.int64))
-        found[fresh] = lookup(codes[fresh])
-        degrees.append(degree)
-        succ_act.append(act)
-        succ_node.append(found)
-        level += 1
-        frontier = _Nodes(after.state[where], after.k[where], after.j[where], after.i[where])
-        layers.append(frontier)
-        parent_act.append(act[where])
-        parent_node.append(first + owner[where])
-        depth.append(np.full(len(where), level, dtype=np.int64))
-        first = total
-        total += len(where)
-    offsets = np.zeros(total + 1, dtype=np.int64)
-    np.cumsum(np.concatenate(degrees), out=offsets[1:])
-    nodes = _Nodes(*(np.concatenate([getattr(layer, name) for layer in layers])
-                     for name in ("state", "k", "j", "i")))
-    return _Graph(
-        nodes, np.concatenate(parent_act), np.concatenate(parent_node), np.concatenate(depth),
-        offsets, np.concatenate(succ_act), np.concatenate(succ_node),
-    )
+        self._remember(new_codes, total + np.arange(len(new_codes), dtype=np.int64))
+        found[fresh] = self._lookup(codes[fresh])
+        ends = np.cumsum(degree) + self.offsets[-1]
+        self.offsets += ends.tolist()
+        self.acts += act.tolist()
+        self.targets += found.tolist()
+        self.expanded += 1
+        self.frontier = _Nodes(after.state[where], after.k[where], after.j[where], after.i[where])
+        self.layers.append(self.frontier)
+        self.depth += [self.expanded] * len(where)
+        self.parent += zip(act[where].tolist(), (self._first + owner[where]).tolist(),
+                           strict=True)
+        self._first = total
+
+    def successors(self, node: int) -> range:
+        """The edges ``e`` out of ``node`` (expanding its layer first when needed)."""
+        self.expand(self.depth[node])
+        return range(self.offsets[node], self.offsets[node + 1])
+
+    def state(self, node: int) -> int:
+        return int(self._column("state")[node])
+
+    def goal(self, node: int) -> int:
+        return int(self._column("j")[node])
+
+    def _column(self, name: str) -> IntArray:
+        column = self._columns.get(name)
+        if column is None or len(column) < len(self.depth):
+            column = self._columns[name] = np.concatenate(
+                [getattr(layer, name) for layer in self.layers]
+            )
+        return column
+
+    def path_to(self, target: int) -> list[tuple[int, int]]:
+        """``(action, node)`` steps of the BFS tree path from the root to ``target``."""
+        steps: list[tuple[int, int]] = []
+        node = target
+        while node != 0:
+            action, previous = self.parent[node]
+            steps.append((action, node))
+            node = previous
+        steps.reverse()
+        return steps
 
 
 def _shortest_lasso(graph: _Graph, budget: int) -> tuple[int, list[tuple[int, int]]]:
     """``(v, cycle)`` with the BFS path to ``v`` plus the cycle ``v -> ... -> v`` as short as
     found: a greedy walk gives the first lasso, then BFS from each node in order of depth,
-    cut off by the best total so far, improves it until the edge budget is spent."""
-    depth = graph.depth.tolist()
-    offsets = graph.succ_offsets.tolist()
-    acts = graph.succ_act.tolist()
-    targets = graph.succ_node.tolist()
+    cut off by the best total so far, improves it until the edge budget is spent. The product
+    is explored only as deep as these searches reach."""
+    depth, acts, targets = graph.depth, graph.acts, graph.targets
     # greedy walk: follow the first successor until a node repeats
     seen: dict[int, int] = {}
     walk: list[tuple[int, int]] = []
     node = 0
     while node not in seen:
         seen[node] = len(walk)
-        first = offsets[node]
+        first = graph.successors(node)[0]
         walk.append((acts[first], targets[first]))
         node = targets[first]
     cycle = walk[seen[node]:]
     best_v, best_cycle = node, cycle
     best = depth[node] + len(cycle)
     spent = 0
-    for v in range(len(depth)):  # node ids are in order of depth
+    v = 0
+    while v < len(depth) or graph.expand(graph.expanded):  # node ids are in order of depth
+        if v >= len(depth):
+            continue
         if depth[v] + 1 >= best or spent > budget:
             break
         limit = best - depth[v] - 1  # cycles longer than this cannot improve
@@ -699,7 +721,7 @@ def _shortest_lasso(graph: _Graph, budget: int) -> tuple[int, list[tuple[int, in
             here, length = queue.popleft()
             if length >= limit:
                 break
-            for edge in range(offsets[here], offsets[here + 1]):
+            for edge in graph.successors(here):
                 action, nxt = acts[edge], targets[edge]
                 spent += 1
                 if nxt == v:
@@ -720,4 +742,5 @@ def _shortest_lasso(graph: _Graph, budget: int) -> tuple[int, list[tuple[int, in
                     break
             steps.reverse()
             best_v, best_cycle, best = v, steps, depth[v] + found
+        v += 1
     return best_v, best_cycle
