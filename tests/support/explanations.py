@@ -8,8 +8,11 @@ action the environment enables violates a safety formula of the core."""
 from __future__ import annotations
 
 import itertools
+import json
 from collections.abc import Sequence
 from pathlib import Path
+
+from hypothesis import strategies as st
 
 from assured.planning.automata.lts import LTS
 from assured.planning.explain.explanation import Explanation
@@ -107,3 +110,39 @@ def check_core(problem: ControlProblem, core: Sequence[Objective],
 
 def load_unrealizable(missions_dir: Path, name: str) -> Mission:
     return load_mission(missions_dir / "unrealizable" / f"{name}.yaml")
+
+
+@st.composite
+def small_missions(draw: st.DrawFn) -> str:
+    """A mission file on a grid of at most 3 x 4 cells with obstacles and 1-4 entries among
+    patrol, avoid, alert_in and a safety formula that forbids the alert."""
+    rows, cols = draw(st.integers(1, 3)), draw(st.integers(2, 4))
+    cells = [(r, c) for r in range(rows) for c in range(cols)]
+    obstacles = draw(st.sets(st.sampled_from(cells[1:]), max_size=3))
+    free = [c for c in cells if c not in obstacles]
+    alert, can_fail = draw(st.booleans()), draw(st.booleans())
+    kinds = ["patrol", "avoid", *(["alert_in", "no_alert"] if alert else [])]
+    chosen = draw(st.lists(st.sampled_from(kinds), min_size=1, max_size=4))
+    entries: list[dict[str, object]] = []
+    safety: list[str] = []
+    for kind in chosen:
+        if kind in ("patrol", "avoid"):
+            picked = draw(st.lists(st.sampled_from(free), min_size=1, max_size=2, unique=True))
+            entries.append({kind: [list(c) for c in picked]})
+        elif kind == "alert_in" and not any("alert_in" in e for e in entries):
+            zone = draw(st.sets(st.integers(0, rows - 1), min_size=1))
+            if any(r in zone for r, _ in free):
+                entries.append({"alert_in": {"rows": sorted(zone)}})
+        elif kind == "no_alert" and not safety:
+            safety.append("[] !alert.on")
+    if not entries and not safety:
+        entries.append({"patrol": [list(free[-1])]})
+    motion: object = {"motion": {"can_fail": True}} if can_fail else "motion"
+    document = {
+        "workspace": {"rows": rows, "cols": cols, "start": [0, 0],
+                      "obstacles": [list(c) for c in sorted(obstacles)]},
+        "capabilities": [motion, *(["alert"] if alert else [])],
+        "mission": entries,
+        "formulas": {"safety": safety},
+    }
+    return json.dumps(document)

@@ -49,6 +49,9 @@ class Core:
     result: SynthesisResult
     checks: int
     seconds: float
+    #: how many of the checks were syntheses of their own (the rest: solves of the whole
+    #: problem's game, or monotonicity)
+    syntheses: int = 0
 
     @property
     def labels(self) -> tuple[str, ...]:
@@ -185,7 +188,7 @@ def find_core(
             core = smaller
     return Core(
         problem, tuple(entries[i] for i in core), assumed, checks.synthesis(core),
-        len(checks.verdicts), time.perf_counter() - began,
+        len(checks.verdicts), time.perf_counter() - began, len(checks.results),
     )
 
 
