@@ -7,7 +7,7 @@ to one core (``taskset -c 0`` when present), start-up included; the trees run al
 (A, B, A, B, ...) so that the machine's drift hits them alike. Printed per size and variant:
 min and median wall seconds, min CPU seconds (the figure to read on a shared machine), peak RSS,
 and the ratio of the medians; the explanations of the two trees are compared (core, causes and
-the play, without the seconds) and a difference is printed.
+the play, without the checks and seconds the core cost) and a difference is printed.
 
     python benchmarks/explain.py --tree before=/path/to/old/src --tree after=src \\
         [--sizes 32 64 128] [--repeat 5] [--callgrind 32]
@@ -39,7 +39,8 @@ from synthesis import _has_taskset, compile_tree, run_measured  # noqa: E402
 
 TARGET_SECONDS = {64: 1.0}  # the failing-moves variant at 64 x 64, whole process
 VARIANTS = {"nominal": False, "failing": True}
-_SECONDS = re.compile(r"\d+\.\d+ s\)")
+#: the cost figures of the core's line: "(4 syntheses, 5.87 s)", "(4 checks, 2 syntheses, 0.41 s)"
+_COST = re.compile(r"\(\d+ [a-z0-9, ]*syntheses, \d+\.\d+ s\)")
 
 
 def _tree_env(tree: Path) -> dict[str, str]:
@@ -47,12 +48,12 @@ def _tree_env(tree: Path) -> dict[str, str]:
 
 
 def _explanation(text: str) -> str:
-    """The explanation in a run's JSON, without the seconds it took."""
+    """The explanation in a run's JSON, without what finding it cost."""
     if not text.strip():
         return "(no output)"
     document = json.loads(text)
     explanation = document.get("explanation") or {}
-    return _SECONDS.sub("T s)", "\n".join(explanation.get("lines", ["(realizable)"])))
+    return _COST.sub("(cost)", "\n".join(explanation.get("lines", ["(realizable)"])))
 
 
 def instructions(argv: list[str], env: dict[str, str], timeout: float) -> int | None:

@@ -5,8 +5,8 @@ When synthesis fails the user needs three things (what users of LTLMoP, TuLiP an
 most):
 
 1. **which entries clash** — :func:`~assured.planning.explain.core.find_core` finds a minimal set
-   of mission entries that is already unrealizable, by linear deletion (each check a full
-   synthesis);
+   of mission entries that is already unrealizable, by linear deletion (each check inferred by
+   monotonicity, solved on the whole problem's game, or a synthesis of its own);
 2. **how the environment wins** — a play of the environment's winning strategy against every
    controller, as a short lasso (:mod:`assured.planning.synthesis.counterstrategy`,
    :mod:`assured.planning.explain.play`);
@@ -60,6 +60,8 @@ class Explanation:
     target_cells: frozenset[Cell] = frozenset()
     avoided_cells: frozenset[Cell] = frozenset()
     zone_cells: frozenset[Cell] = frozenset()
+    #: how many of the ``checks`` of the core were syntheses of their own
+    syntheses: int = 0
 
     @property
     def reasons(self) -> list[str]:
@@ -88,7 +90,8 @@ class Explanation:
         """The whole explanation as terminal text; with ``drawing``, the grid in characters."""
         lines = [f"{self.name}: no controller exists"]
         lines += _wrapped(
-            f"minimal unrealizable core ({self.checks} syntheses, {self.seconds:.2f} s): "
+            f"minimal unrealizable core ({self.checks} checks, {self.syntheses} syntheses, "
+            f"{self.seconds:.2f} s): "
             + self._core_text(), "",
         )
         for objective in self.core:
@@ -139,8 +142,8 @@ def explain(
 ) -> Explanation:
     """Explain why ``subject`` has no controller: its core, the environment's play, the causes.
 
-    Steps: :func:`find_core` (n + 2 syntheses for n entries); the environment's strategy on the
-    core's game and one short play of it
+    Steps: :func:`find_core` (n + 2 checks for n entries, each at most a synthesis); the
+    environment's strategy on the core's game and one short play of it
     (:func:`~assured.planning.synthesis.counterstrategy.counter_play`);
     then the causes, each linear in the grid or the game: breadth-first searches on the grid for
     walled-in targets and broken orders, a breadth-first search of the game for the first
@@ -179,5 +182,5 @@ def explain(
         problem.name, core.core, core.assumed, len(entries_and_assumed(problem)[0]),
         tuple(causes), lasso,
         grid, core.checks, time.perf_counter() - began, frozenset(cells),
-        frozenset(diagnosis.avoided), frozenset(zone),
+        frozenset(diagnosis.avoided), frozenset(zone), core.syntheses,
     )
