@@ -284,8 +284,8 @@ def synth(
     """Synthesise a controller for MISSION; exit 0 if realizable, 3 if not, 2 on bad input.
 
     An unrealizable verdict is given as soon as the solver knows it; the minimal core and the
-    environment's winning play cost one synthesis per mission entry, so they come with
-    --explain (or from assured explain)."""
+    environment's winning play cost a check per mission entry (docs/explain.md), so they come
+    with --explain (or from assured explain)."""
     from assured.planning.synthesis.pipeline import synthesize
 
     with clean_errors():
