@@ -1,5 +1,5 @@
 """The minimal unrealizable core (:mod:`assured.planning.explain.core`): unrealizable, every
-proper subset realizable, found in at most n + 2 checks, each decided as a synthesis of its own
+proper subset realizable, found in about n + 2 checks, each decided as a synthesis of its own
 would; assumption-only entries are kept, not blamed."""
 
 from __future__ import annotations

@@ -138,8 +138,10 @@ def find_core(
     answered, from the cheapest way on: by monotonicity from the answers so far; on the game of
     the whole problem already solved, when the entries left out only add goals (one solve, no
     compile); else by a :func:`~assured.planning.synthesis.synthesize` of its own (without
-    minimising the controller). The search decides n + 2 subsets at most for n entries, each
-    at most the cost of one synthesis, and the core's game is always its own synthesis.
+    minimising the controller). Without entries that add assumptions the search decides at
+    most n + 2 subsets for n entries (n + 3 when the probe before the environment alone,
+    :meth:`_Checks.probe_alone`, is a subset it would not decide otherwise), each at most the
+    cost of one synthesis; the core's game is always a synthesis of its own.
 
     Entries that constrain only the controller (safety, guarantees, monitors with violations)
     make realizability monotone: a subset of a realizable set is realizable, so a core from

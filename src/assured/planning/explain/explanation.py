@@ -142,7 +142,7 @@ def explain(
 ) -> Explanation:
     """Explain why ``subject`` has no controller: its core, the environment's play, the causes.
 
-    Steps: :func:`find_core` (n + 2 checks for n entries, each at most a synthesis); the
+    Steps: :func:`find_core` (about n + 2 checks for n entries, each at most a synthesis); the
     environment's strategy on the core's game and one short play of it
     (:func:`~assured.planning.synthesis.counterstrategy.counter_play`);
     then the causes, each linear in the grid or the game: breadth-first searches on the grid for
