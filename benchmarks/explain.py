@@ -53,7 +53,8 @@ def _explanation(text: str) -> str:
         return "(no output)"
     document = json.loads(text)
     explanation = document.get("explanation") or {}
-    return _COST.sub("(cost)", "\n".join(explanation.get("lines", ["(realizable)"])))
+    text = " ".join(" ".join(explanation.get("lines", ["(realizable)"])).split())
+    return _COST.sub("(cost)", text)  # compared as words: a longer cost figure wraps elsewhere
 
 
 def instructions(argv: list[str], env: dict[str, str], timeout: float) -> int | None:
@@ -120,8 +121,8 @@ def main() -> None:
                     print(f"     target: under {target:.1f} s ({names[-1]} median {best:.3f} s: "
                           f"{'met' if best < target else 'not met'} on this machine now)")
                 if len(names) == 2 and texts[names[0]] != texts[names[1]]:
-                    print(f"     the explanations differ:\n--- {names[0]}\n{texts[names[0]]}\n"
-                          f"--- {names[1]}\n{texts[names[1]]}")
+                    print(f"     the explanations differ:\n--- {names[0]}: {texts[names[0]]}\n"
+                          f"--- {names[1]}: {texts[names[1]]}")
                 if n in args.callgrind:
                     counts = {x: instructions(argv, _tree_env(trees[x]), 50 * args.timeout)
                               for x in names}
