@@ -41,7 +41,8 @@ Costs: each ``C_j(W_k)`` is the complement of the solver's ``mu Y`` for ``Z = !W
 for n_W layers and n_g goals; the rounds stop once ``W`` is the complement of the solver's
 winning region. A layer's play region and ranks cost O(n_a * (|S| + |->|)) for n_a assumptions
 and are computed on demand (a play touches few of them). The lasso search explores the product of
-the reachable game with the memory once (O(N + E) for its N nodes and E edges) and then looks
+the reachable game with the memory breadth first, a whole frontier at a time with arrays and
+only as deep as the search reaches (at most O(N + E) for its N nodes and E edges), and looks
 for the shortest lasso by breadth-first searches from the nodes nearest to the start, pruned by
 the best lasso found so far and bounded by an edge budget (the first lasso of a greedy walk is
 always at hand, so the search returns a lasso whatever the budget).
