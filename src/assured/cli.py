@@ -286,8 +286,8 @@ def synth(
     """Synthesise a controller for MISSION; exit 0 if realizable, 3 if not, 2 on bad input.
 
     An unrealizable verdict is given as soon as the solver knows it; the minimal core and the
-    environment's winning play cost one synthesis per mission entry, so they come with
-    --explain (or from assured explain)."""
+    environment's winning play cost a check per mission entry (docs/explain.md), so they come
+    with --explain (or from assured explain)."""
     from assured.planning.synthesis.pipeline import synthesize
 
     with clean_errors():
@@ -503,14 +503,15 @@ def explain(
     """Why MISSION is unrealizable: a minimal core of its entries, the cause in plain words, and
     the environment's winning play (a lasso). Exit 0 when explained, and 0 with a note when the
     mission is realizable (nothing to explain)."""
+    from assured.planning.explain.core import whole_check
     from assured.planning.explain.drawing import draw_png as draw_explanation
     from assured.planning.explain.explanation import explain as explain_mission
     from assured.planning.mission.compiler import load_mission
-    from assured.planning.synthesis.pipeline import synthesize
 
     with clean_errors():
         loaded = load_mission(mission)
-        if synthesize(loaded.problem, max_states=max_states).realizable:
+        whole = whole_check(loaded.problem, max_states=max_states)
+        if whole.realizable:
             if as_json:
                 print(json.dumps({"name": loaded.name, "realizable": True, "explanation": None}))
             else:
@@ -518,7 +519,8 @@ def explain(
                           "writes its controller)", markup=False)
             return
         with progress_display(not as_json, "explanation") as progress:
-            explanation = explain_mission(loaded, max_states=max_states, progress=progress)
+            explanation = explain_mission(loaded, max_states=max_states, whole=whole,
+                                          progress=progress)
         files = []
         if png is not None:
             files.append(str(draw_explanation(loaded, explanation, png)))
