@@ -25,6 +25,7 @@ import signal
 import subprocess
 import sys
 import tempfile
+import typing
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -36,7 +37,7 @@ from hypothesis import strategies as st
 from typer.testing import CliRunner
 
 from assured import cli_types
-from assured.cli import EXIT_CODES, app
+from assured.cli import EXIT_CODES, app, command_name
 
 ROOT = Path(__file__).resolve().parent.parent
 MISSION = ROOT / "missions" / "paper" / "mission1.yaml"
@@ -174,6 +175,20 @@ def option_name(param: Any) -> str:
     return str(max(param.opts, key=len))
 
 
+def option_kinds(command: str) -> dict[str, object]:
+    """The kind of each option of ``command`` (its ``typer.Option(parser=...)``, from
+    :mod:`assured.cli_types`), read from the command's signature: typer's public declaration,
+    not its internals, which change between versions."""
+    function = next(info.callback for info in app.registered_commands
+                    if command_name(info) == command)
+    kinds: dict[str, object] = {}
+    for name, hint in typing.get_type_hints(function, include_extras=True).items():
+        for declared in getattr(hint, "__metadata__", ()):
+            if isinstance(declared, typer.models.OptionInfo):
+                kinds[name] = declared.parser
+    return kinds
+
+
 QUICK = settings(max_examples=40, deadline=None,
                  suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
 SWEEP = settings(QUICK, max_examples=150)
@@ -206,9 +221,10 @@ def check_drawn_options(inputs: dict[str, Path], data: st.DataObject) -> None:
     args = [command, *BASES[command](inputs)]
     invalid: list[str] = []
     drawn_folder = Path(tempfile.mkdtemp(dir=inputs["folder"]))  # fresh: no earlier outputs
+    kinds = option_kinds(command)
     for param in chosen:
         name = option_name(param)
-        kind = param.type_descriptor.parameter_info.parser  # the option's kind, cli_types
+        kind = kinds.get(param.name)
         if param.is_flag:
             if data.draw(st.booleans()):
                 args.append(name)

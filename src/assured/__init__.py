@@ -5,11 +5,4 @@ Methodology for Assured Robotic Missions": ``workspace`` (the grid every layer s
 ``planning`` (environment LTS, fluents, FLTL, the control game and its solver).
 """
 
-import logging
-
 __version__ = "0.1.0"
-
-# A library leaves the handling of its log records to the application: without this, Python's
-# last-resort handler would print every warning (an Enactor's assumption violation) to stderr,
-# on top of the report the caller makes of it. The ``assured`` command shows errors itself.
-logging.getLogger(__name__).addHandler(logging.NullHandler())

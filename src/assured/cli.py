@@ -15,7 +15,7 @@ from __future__ import annotations
 import contextlib
 import gc
 import json
-import logging
+import os
 import sys
 import time
 from collections.abc import Callable, Iterator
@@ -37,13 +37,13 @@ from assured.errors import (
 from assured.textfile import file_is_fsp
 
 if TYPE_CHECKING:
+    from assured.console import SafeConsole
     from assured.planning.game.problem import ControlProblem
     from assured.planning.synthesis.directed import DirectedProblem
     from assured.robot.design import StepLog
     from assured.robot.params import RobotParams
     from assured.robot.serial_link import SerialConfig
     from assured.sim.report import SimReport
-    from assured.terminal import SafeConsole
     from assured.web.hub import LiveHub
 
 EXIT_OK = 0
@@ -94,7 +94,7 @@ class _LazyConsole:
 
     def __getattr__(self, name: str) -> Any:
         if self._console is None:
-            from assured.terminal import SafeConsole
+            from assured.console import SafeConsole
 
             self._console = SafeConsole(stderr=self._stderr, highlight=False, soft_wrap=True,
                                         emoji=False)
@@ -1195,13 +1195,21 @@ def app_for(argv: list[str]) -> typer.Typer:
 
 def main() -> None:
     """Entry point of the ``assured`` script."""
-    # errors of the layers (a hybrid module that raised, with its traceback) go to stderr;
-    # warnings such as an assumption violation are in the command's own report already
-    logging.basicConfig(level=logging.ERROR, format="%(name)s: %(levelname)s: %(message)s")
+    # before numpy is first imported (OpenBLAS reads it once, when it starts its threads); a
+    # value the user set is kept
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", str(config.BLAS_THREADS))
+    command_app = app_for(sys.argv[1:])
+    if command_app is not app:
+        # errors of the layers (a hybrid module that raised, with its traceback) go to stderr;
+        # warnings such as an assumption violation are in the command's own report already.
+        # Only a command runs layers: --help and --version never import logging.
+        import logging
+
+        logging.basicConfig(level=logging.ERROR, format="%(name)s: %(levelname)s: %(message)s")
     if ONE_SHOT.intersection(sys.argv[1:2]):
         gc.disable()
     try:
-        app_for(sys.argv[1:])()
+        command_app()
     except KeyboardInterrupt:
         err.print("interrupted")
         sys.exit(EXIT_INTERRUPTED)

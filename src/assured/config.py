@@ -21,6 +21,12 @@ HEADING_KP: Final = 3.12
 TURN_RADIUS_PX: Final = 15
 MISSION_MAX_MINUTES: Final = 30
 
+#: Threads that numpy's BLAS (OpenBLAS) may start, set by the ``assured`` command when the user
+#: has not set ``OPENBLAS_NUM_THREADS``: synthesis and checking do no linear algebra, the rest
+#: multiplies small matrices, and the pool OpenBLAS starts when numpy is imported (one thread per
+#: core) costs more CPU time than the whole of a small mission's synthesis.
+BLAS_THREADS: Final = 1
+
 #: Largest game the product construction builds before giving up with a clear error.
 MAX_GAME_STATES: Final = 20_000_000
 

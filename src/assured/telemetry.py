@@ -23,7 +23,6 @@ subscriber — the trace log, the live monitor, the dashboard — runs on the co
 
 from __future__ import annotations
 
-import logging
 import math
 import threading
 from collections import deque
@@ -32,6 +31,7 @@ from dataclasses import dataclass, field, fields
 from typing import Any, ClassVar
 
 from assured.faults import RuntimeFault
+from assured.logs import package_logger
 
 __all__ = [
     "SCHEMA_VERSION",
@@ -54,7 +54,7 @@ __all__ = [
     "message_from_record",
 ]
 
-_log = logging.getLogger(__name__)
+_log = package_logger(__name__)
 
 #: Version of the trace file's records. 1: untyped lines (no header); 2: a ``trace`` header line,
 #: typed faults, telemetry records.

@@ -5,19 +5,17 @@ the user's text; printed raw, a control character in them is a command to the te
 escape sequence recolours or rewrites the screen, a carriage return overwrites the line, a bidi
 override reorders what is shown). :func:`printable` shows every such character as its Python
 escape (``\\x1b``, ``\\r``, ``\\u202e``) instead; line breaks and tabs stay, since the command's
-own messages are laid out with them. :class:`SafeConsole` applies it to everything printed.
-Output that is data (``--json``, FSP written to stdout) is left as it is: JSON escapes control
-characters itself.
+own messages are laid out with them. :class:`assured.console.SafeConsole` applies it to
+everything printed. Output that is data (``--json``, FSP written to stdout) is left as it is: JSON
+escapes control characters itself. This module imports nothing beyond the standard library, so
+the command's option checks can use it without paying for the terminal library.
 """
 
 from __future__ import annotations
 
 import unicodedata
-from typing import Any
 
-from rich.console import Console
-
-__all__ = ["SafeConsole", "printable"]
+__all__ = ["printable"]
 
 _KEPT = frozenset("\n\t")
 
@@ -45,10 +43,3 @@ def printable(text: str) -> str:
         for character in text
     )
 
-
-class SafeConsole(Console):
-    """A rich console that prints every text it is given through :func:`printable` (markup,
-    when enabled, is the command's own: it contains no control character)."""
-
-    def print(self, *objects: Any, **options: Any) -> None:
-        super().print(*(printable(o) if isinstance(o, str) else o for o in objects), **options)

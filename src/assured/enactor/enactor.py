@@ -29,7 +29,6 @@ or at the tick period, with no busy waiting.
 from __future__ import annotations
 
 import enum
-import logging
 import threading
 from collections import deque
 from collections.abc import Iterable, Sequence
@@ -41,6 +40,7 @@ from assured.enactor.observers import EnactorObserver, ObserverList, QueuedObser
 from assured.errors import InputError
 from assured.faults import FaultKind, RuntimeFault
 from assured.hybrid.module import HybridModule
+from assured.logs import package_logger
 from assured.planning.automata.lts import LTS
 from assured.telemetry import (
     ActionTaken,
@@ -63,7 +63,7 @@ __all__ = [
     "label_prefix",
 ]
 
-_log = logging.getLogger(__name__)
+_log = package_logger(__name__)
 
 
 class EnactorStatus(enum.StrEnum):

@@ -12,7 +12,6 @@ see :class:`assured.telemetry.Subscription`), so a slow one never delays the rob
 from __future__ import annotations
 
 import json
-import logging
 import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
@@ -22,6 +21,7 @@ from typing import IO, Any, Protocol, runtime_checkable
 
 from assured.errors import InputError
 from assured.faults import RuntimeFault
+from assured.logs import package_logger
 from assured.planning.logic.formula import Fluent, Formula
 from assured.planning.logic.trace_semantics import ProgressionMonitor, Verdict
 from assured.telemetry import (
@@ -54,7 +54,7 @@ __all__ = [
     "read_trace",
 ]
 
-_log = logging.getLogger(__name__)
+_log = package_logger(__name__)
 
 
 @runtime_checkable

@@ -38,7 +38,6 @@ the pose source's (a lost camera), SIGINT — goes through the Enactor, which ha
 from __future__ import annotations
 
 import contextlib
-import logging
 import math
 import signal
 import threading
@@ -58,6 +57,7 @@ from assured.geometry import Pose
 from assured.hybrid.alert import AlertModule
 from assured.hybrid.module import HybridModule
 from assured.hybrid.motion import MotionHandler
+from assured.logs import package_logger
 from assured.perception.source import PoseSource, SteppedPoseSource
 from assured.perception.watch import ObstacleWatcher
 from assured.planning.automata.lts import LTS
@@ -69,7 +69,7 @@ from assured.workspace.grid import Cell, Grid
 
 __all__ = ["Rig", "RigConfig", "World"]
 
-_log = logging.getLogger(__name__)
+_log = package_logger(__name__)
 
 
 class World(Protocol):

@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import contextlib
 import errno
-import logging
 import os
 import select
 import threading
@@ -33,6 +32,7 @@ from typing import Any
 from assured import config
 from assured.errors import ProtocolVersionError, RobotLinkError
 from assured.faults import FaultKind, RuntimeFault
+from assured.logs import package_logger
 from assured.robot.params import RobotParams
 from assured.robot.serial_protocol import (
     PROTOCOL_VERSION,
@@ -46,7 +46,7 @@ from assured.robot.serial_protocol import (
     encode_frame,
 )
 
-log = logging.getLogger(__name__)
+log = package_logger(__name__)
 MODULE = "robot"
 
 

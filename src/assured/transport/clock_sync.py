@@ -21,7 +21,6 @@ Keys: the subscriber pings on ``KEY/clock/ping`` and hears its answers on
 
 from __future__ import annotations
 
-import logging
 import math
 import threading
 import uuid
@@ -31,13 +30,14 @@ from dataclasses import dataclass
 from assured import config
 from assured.clock import Clock
 from assured.errors import MessageFormatError
+from assured.logs import package_logger
 from assured.transport.messages import ClockPing, ClockPong, decode, encode
 from assured.transport.periodic import Periodic
 from assured.transport.protocol import Transport, TransportSubscription
 
 __all__ = ["WINDOW", "ClockAnswerer", "ClockSample", "ClockSync"]
 
-_log = logging.getLogger(__name__)
+_log = package_logger(__name__)
 
 #: Exchanges kept for the minimum-delay filter.
 WINDOW = 8

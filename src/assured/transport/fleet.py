@@ -13,7 +13,6 @@ dashboard shows, one colour each.
 
 from __future__ import annotations
 
-import logging
 import math
 import threading
 from collections.abc import Callable, Collection, Mapping
@@ -23,6 +22,7 @@ from typing import Any, ClassVar
 from assured import config
 from assured.clock import Clock
 from assured.errors import MessageFormatError
+from assured.logs import package_logger
 from assured.telemetry import (
     ActionTaken,
     FaultRaised,
@@ -49,7 +49,7 @@ __all__ = [
     "from_robot",
 ]
 
-_log = logging.getLogger(__name__)
+_log = package_logger(__name__)
 
 #: One colour per robot, in the order robots are first heard (Matplotlib's tab10).
 PALETTE = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2",

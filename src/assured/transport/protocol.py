@@ -21,7 +21,6 @@ Every implementation passes the contract suite ``tests/contracts/transport.py``.
 
 from __future__ import annotations
 
-import logging
 import re
 import threading
 from collections import deque
@@ -31,6 +30,7 @@ from typing import Protocol, runtime_checkable
 
 from assured import config
 from assured.errors import InputError
+from assured.logs import package_logger
 
 __all__ = [
     "Callback",
@@ -42,7 +42,7 @@ __all__ = [
     "key_matches",
 ]
 
-_log = logging.getLogger(__name__)
+_log = package_logger(__name__)
 
 Callback = Callable[[str, bytes], None]
 

@@ -20,7 +20,6 @@ messages kept coming but all were late.
 
 from __future__ import annotations
 
-import logging
 import math
 import threading
 from typing import Generic, TypeVar
@@ -30,6 +29,7 @@ from assured.clock import Clock
 from assured.errors import MessageFormatError
 from assured.faults import FaultKind, RuntimeFault
 from assured.geometry import Pose
+from assured.logs import package_logger
 from assured.perception.camera import Frame
 from assured.transport.clock_sync import ClockSync
 from assured.transport.messages import CompressedFrame, PoseStamped, decode
@@ -37,7 +37,7 @@ from assured.transport.protocol import Transport, TransportSubscription, check_k
 
 __all__ = ["NetworkCamera", "NetworkPoseSource", "Received"]
 
-_log = logging.getLogger(__name__)
+_log = package_logger(__name__)
 
 M = TypeVar("M", CompressedFrame, PoseStamped)
 

@@ -17,7 +17,6 @@ slow circle, so the stream shows a moving robot on its own.
 
 from __future__ import annotations
 
-import logging
 import math
 import threading
 from collections.abc import Callable, Iterable
@@ -29,6 +28,7 @@ from assured import config
 from assured.clock import Clock
 from assured.errors import InputError, MessageFormatError
 from assured.geometry import Pose
+from assured.logs import package_logger
 from assured.perception.camera import Camera, Frame
 from assured.transport.clock_sync import ClockAnswerer
 from assured.transport.messages import CompressedFrame, Header, PoseStamped, decode, encode
@@ -43,7 +43,7 @@ if TYPE_CHECKING:
 
 __all__ = ["CameraServer", "OpenCVCamera", "SimulatedRobotView", "TruthPublisher", "open_camera"]
 
-_log = logging.getLogger(__name__)
+_log = package_logger(__name__)
 
 
 class CameraServer:

@@ -26,7 +26,6 @@ import asyncio
 import base64
 import contextlib
 import json
-import logging
 import math
 import threading
 import time
@@ -38,6 +37,7 @@ from typing import TYPE_CHECKING, Any, Protocol
 from assured import config
 from assured.enactor.observers import LiveMonitor
 from assured.faults import FaultKind, RuntimeFault
+from assured.logs import package_logger
 from assured.planning.mission.environment import cell_of_action
 from assured.sim.report import count_rounds
 from assured.telemetry import (
@@ -77,7 +77,7 @@ __all__ = [
     "parse_command",
 ]
 
-_log = logging.getLogger("assured.web")
+_log = package_logger("assured.web")
 
 #: What the page may ask for.
 COMMANDS = ("pause", "resume", "estop")

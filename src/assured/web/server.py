@@ -21,7 +21,6 @@ import asyncio
 import hmac
 import ipaddress
 import json
-import logging
 import secrets
 import threading
 from dataclasses import dataclass
@@ -29,6 +28,7 @@ from importlib import resources
 from typing import Any
 
 from assured.errors import InputError
+from assured.logs import package_logger
 from assured.web.hub import (
     CLOSE_POLICY,
     Client,
@@ -40,7 +40,7 @@ from assured.web.hub import (
 
 __all__ = ["Dashboard", "build_app", "is_loopback", "missing_web_extra"]
 
-_log = logging.getLogger("assured.web")
+_log = package_logger("assured.web")
 
 _WEB_EXTRA = ("the dashboard needs the web extra: pip install 'assured[web]' "
               "(starlette, uvicorn, websockets)")

@@ -24,9 +24,7 @@ import functools
 import re
 from collections.abc import Sequence
 from importlib import resources
-
-from lark import Lark, Token, Tree
-from lark.exceptions import LarkError, UnexpectedCharacters, UnexpectedToken
+from typing import TYPE_CHECKING
 
 from assured import config
 from assured.errors import FormulaSyntaxError, InputError, SourceLocation, caret_excerpt
@@ -48,6 +46,10 @@ from assured.planning.logic.formula import (
     WeakUntil,
     depth,
 )
+
+if TYPE_CHECKING:
+    from lark import Lark, Token, Tree
+    from lark.exceptions import UnexpectedToken
 
 __all__ = ["parse_fluent", "parse_formula", "reserved_word", "reserved_words"]
 
@@ -124,6 +126,10 @@ _WORD_HINTS = {
 
 @functools.cache
 def _parser(start: str) -> Lark:
+    # lark (and its grammar of grammars, built when it is imported) is loaded on the first
+    # formula: a mission of patterns only never pays for it
+    from lark import Lark
+
     source = resources.files("assured.planning.logic").joinpath("fltl.lark")
     grammar = source.read_text(encoding="utf-8")
     return Lark(grammar, start=start, parser="lalr", lexer="basic")
@@ -205,6 +211,8 @@ def parse_formula(
         raise where.error(
             "empty formula: write an FLTL formula such as '[] !at.0.2' or '[]<> at.1.2'", 1, 1
         )
+    from lark.exceptions import LarkError, UnexpectedToken
+
     tokens = _tokens(where, "formula")
     try:
         tree = _parser("formula").parse(text)
@@ -224,6 +232,8 @@ def parse_formula(
 
 
 def _tokens(where: _Text, start: str) -> list[Token]:
+    from lark.exceptions import LarkError, UnexpectedCharacters
+
     try:
         return list(_parser(start).lex(where.text))
     except UnexpectedCharacters as exc:
@@ -317,6 +327,8 @@ def _label(where: _Text, token: Token) -> str:
 
 def _to_formula(where: _Text, tree: Tree[Token] | Token) -> Formula:
     """Bottom-up conversion of the lark tree (iterative: lark lists subtrees children first)."""
+    from lark import Token
+
     if isinstance(tree, Token):  # pragma: no cover - the grammar always wraps tokens in a rule
         raise where.error_at(f"unexpected {_describe(tree, 'formula')}", tree)
     done: dict[int, Formula] = {}
@@ -351,6 +363,8 @@ def _to_formula(where: _Text, tree: Tree[Token] | Token) -> Formula:
 
 
 def _first_token(children: Sequence[Tree[Token] | Token]) -> Token:
+    from lark import Token
+
     for item in children:
         if isinstance(item, Token):
             return item
@@ -387,6 +401,8 @@ def parse_fluent(
             "empty fluent declaration: write one such as 'Alert = <alert.on, alert.off, false>'",
             1, 1,
         )
+    from lark.exceptions import LarkError, UnexpectedToken
+
     tokens = _tokens(where, "fluent")
     try:
         tree = _parser("fluent").parse(text)
@@ -451,6 +467,8 @@ def _initial(where: _Text, token: Token) -> bool:
 
 
 def _to_fluent(where: _Text, tree: Tree[Token]) -> Fluent:
+    from lark import Token, Tree
+
     children = tree.children
     tokens = [c for c in children if isinstance(c, Token)]
     name_token = next(t for t in tokens if t.type == "LABEL")
