@@ -6,10 +6,17 @@ seconds and CPU seconds (user + system) of fresh processes, run alternately (A, 
 pinned to one core, so that load drifts hit every tree alike. CPU seconds move far less with the
 machine's load than wall seconds do.
 
-    python benchmarks/startup.py [--tree NAME=SRC ...] [--repeat 15] [--importtime]
+    python benchmarks/startup.py [--tree NAME=SRC[:DEPS...] ...] [--repeat 15] [--importtime]
+                                 [--instructions]
 
-With no ``--tree`` the installed package is measured. ``--importtime`` then prints, per command,
-the modules with the largest cumulative import time (``python -X importtime``) of one run.
+With no ``--tree`` the installed package is measured. A tree may name folders after its source
+(``:``-separated) that go before it on ``PYTHONPATH``: dependencies at the versions that tree
+pins (``pip install --target DEPS --no-deps typer==0.29.4``), so that two trees that pin
+different versions are measured side by side in one environment. ``--importtime`` then prints,
+per command, the modules with the largest cumulative import time (``python -X importtime``) of
+one run. ``--instructions`` prints the instructions each command executes (valgrind's callgrind,
+with ``PYTHONHASHSEED=0``): a count that does not move with the machine's load, so that a cut of
+a few milliseconds shows on a busy machine too.
 """
 
 from __future__ import annotations
@@ -37,6 +44,7 @@ def commands(output: Path) -> dict[str, list[str]]:
         "--help": ["--help"],
         "--version": ["--version"],
         "synth 4x5": ["synth", str(MISSION), "-o", str(output / "synth"), "--json"],
+        "synth text": ["synth", str(MISSION)],
         "show 4x5": ["show", str(MISSION)],
         "check 4x5": ["check", str(MISSION), str(output / "synth" / "controller.json")],
     }
@@ -54,6 +62,19 @@ def import_profile(argv: list[str], env: dict[str, str], top: int) -> list[tuple
     return sorted(rows, reverse=True)[:top]
 
 
+def instructions(argv: list[str], env: dict[str, str]) -> int:
+    """Instructions executed by the process ``argv`` (callgrind's ``I refs``), or -1 without
+    valgrind."""
+    try:
+        done = subprocess.run(["valgrind", "--tool=callgrind", "--callgrind-out-file=/dev/null",
+                               *argv], env=dict(env, PYTHONHASHSEED="0"), capture_output=True,
+                              text=True, timeout=600)
+    except FileNotFoundError:
+        return -1
+    found = re.search(r"I\s+refs:\s+([\d,]+)", done.stderr)
+    return int(found.group(1).replace(",", "")) if found else -1
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--tree", action="append", default=[],
@@ -61,20 +82,26 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, default=15)
     parser.add_argument("--importtime", action="store_true")
     parser.add_argument("--top", type=int, default=25)
+    parser.add_argument("--instructions", action="store_true")
     args = parser.parse_args()
     trees = dict(item.split("=", 1) for item in args.tree) or {"installed": ""}
     pin = ["taskset", "-c", "0"] if _has_taskset() else []
     environments = {}
-    for name, path in trees.items():
+    for name, spec in trees.items():
+        path, *dependencies = spec.split(os.pathsep) if spec else [""]
         if path and not (Path(path) / "assured" / "__init__.py").is_file():
             parser.error(f"{name}: {path} is not a source tree (no assured/__init__.py in it)")
+        for folder in dependencies:
+            compile_tree(Path(folder))
         if path:
             compile_tree(Path(path))
         else:
             import assured
 
             compile_tree(Path(assured.__file__).parent)
-        environments[name] = (dict(os.environ, PYTHONPATH=str(Path(path).resolve())) if path
+        search = [str(Path(folder).resolve()) for folder in dependencies]
+        search += [str(Path(path).resolve())] if path else []
+        environments[name] = (dict(os.environ, PYTHONPATH=os.pathsep.join(search)) if search
                               else dict(os.environ))
     print(f"{'command':<12} {'tree':>10} {'best s':>8} {'median s':>9} {'cpu best':>9} "
           f"{'cpu median':>10} {'exit':>5}")
@@ -109,6 +136,15 @@ def main() -> None:
                 best_wall, best_cpu, median_wall, median_cpu = ratios
                 print(f"{'':<12} {'ratio':>10} {best_wall:7.2f}x {median_wall:8.2f}x "
                       f"{best_cpu:8.2f}x {median_cpu:9.2f}x")
+        if args.instructions:
+            print(f"\n{'command':<12} " + " ".join(f"{name:>14}" for name in trees)
+                  + ("   ratio" if len(trees) == 2 else ""))
+            for name_of_command, tail in commands(output).items():
+                counts = [instructions([sys.executable, "-m", "assured", *tail],
+                                       environments[name]) for name in trees]
+                print(f"{name_of_command:<12} " + " ".join(f"{c:>14,}" for c in counts)
+                      + (f" {counts[0] / counts[1]:6.2f}x" if len(counts) == 2 and counts[1] > 0
+                         else ""))
         if args.importtime:
             for name, env in environments.items():
                 for name_of_command, tail in commands(output).items():

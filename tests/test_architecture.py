@@ -29,7 +29,8 @@ FORBIDDEN = {
 }
 
 #: the modules every layer may share: they import nothing of the layers
-SHARED = {"clock", "config", "errors", "faults", "geometry", "telemetry", "textfile", "_lazy"}
+SHARED = {"clock", "config", "errors", "faults", "geometry", "logs", "telemetry", "textfile",
+          "_lazy"}
 
 
 def imported_layers(path: Path) -> set[str]:
@@ -59,13 +60,16 @@ def test_layers_import_only_downstream(layer: str) -> None:
 
 
 def test_planning_imports_no_heavy_dependency_at_module_level() -> None:
-    # OpenCV, python-control and matplotlib stay out of the planning layer's import time
+    # OpenCV, python-control, matplotlib and scipy (0.8 G instructions to import
+    # scipy.sparse.csgraph, more than a small mission's whole check) stay out of the planning
+    # layer's import time
     for path in (PACKAGE / "planning").rglob("*.py"):
         tree = ast.parse(path.read_text(encoding="utf-8"))
         for node in tree.body:
             if isinstance(node, ast.Import | ast.ImportFrom):
                 module = node.module if isinstance(node, ast.ImportFrom) else node.names[0].name
-                assert (module or "").split(".")[0] not in {"cv2", "control", "matplotlib"}, path
+                assert (module or "").split(".")[0] not in {"cv2", "control", "matplotlib",
+                                                              "scipy"}, path
 
 
 @pytest.mark.parametrize("name", sorted(SHARED))

@@ -73,3 +73,9 @@ def test_the_command_keeps_blas_to_one_thread_unless_told() -> None:
 
     assert run_command(["--version"], env)[1] == str(config.BLAS_THREADS)
     assert run_command(["--version"], {**env, "OPENBLAS_NUM_THREADS": "3"})[1] == "3"
+
+
+def test_check_of_a_small_closed_loop_imports_no_scipy(tmp_path: Path) -> None:
+    run_command(["synth", str(MISSION), "-o", str(tmp_path), "--json"])
+    imported, _ = run_command(["check", str(MISSION), str(tmp_path / "controller.json")])
+    assert "numpy" in imported and "scipy" not in imported

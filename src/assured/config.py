@@ -35,6 +35,10 @@ MAX_GAME_STATES: Final = 20_000_000
 SYNTH_DIRECTED: Final = False
 #: Largest closed loop (environment x controller) the independent checker explores.
 MAX_CLOSED_LOOP_STATES: Final = 5_000_000
+#: Largest graph (in transitions) whose strongly connected components the checker finds with its
+#: own pure-Python algorithm (about 3 us a transition); larger ones use scipy's compiled one,
+#: whose import (about 0.2 s, 0.8 G instructions) costs more than the Python loop below this size.
+CHECKER_OWN_SCC_MAX_TRANSITIONS: Final = 50_000
 
 #: Largest intermediate product of a composition built two processes at a time; past it the
 #: composition is explored as a whole (``lts.compose``), since a product of some of the

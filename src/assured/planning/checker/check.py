@@ -10,8 +10,11 @@ monitor compiler:
 * the checker composes the environment E with the controller C and the monitors, explores the
   reachable closed loop E||C by breadth-first search over explicit states, and then looks for bad
   behaviours directly: deadlocks, blocked uncontrollable actions, monitor violations, and fair
-  cycles that avoid a guarantee, found as strongly connected components (Tarjan / Pearce, via
-  :func:`scipy.sparse.csgraph.connected_components`), in the manner of explicit-state LTL model
+  cycles that avoid a guarantee, found as strongly connected components (Pearce's algorithm,
+  "A space-efficient algorithm for finding strongly connected components", IPL 2016: the
+  checker's own, up to :data:`~assured.config.CHECKER_OWN_SCC_MAX_TRANSITIONS` transitions, and
+  :func:`scipy.sparse.csgraph.connected_components` beyond, where its compiled loop pays for its
+  import), in the manner of explicit-state LTL model
   checkers (the emptiness check of Couvreur's SCC-based algorithm, CAV 1999, without nesting);
   for the non-blocking objective, states from which no marked state can be reached, found by a
   backward breadth-first search from the marked states of E||C.
@@ -34,8 +37,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import connected_components
 
 from assured import config
 from assured.errors import GameTooLargeError, UnknownNameError
@@ -560,10 +561,7 @@ def _fair_cycle(avoid: BoolArray, holds: Sequence[BoolArray], src: IntArray, dst
     """
     size = len(avoid)
     inner = avoid[src] & avoid[dst]
-    graph = csr_matrix((np.ones(int(inner.sum()), dtype=np.int8), (src[inner], dst[inner])),
-                       shape=(size, size))
-    num, label = connected_components(graph, directed=True, connection="strong")
-    label = np.asarray(label, dtype=np.int64)
+    num, label = strong_components(size, src[inner], dst[inner])
     members = np.bincount(label[avoid], minlength=num)
     cyclic = members >= 2
     loops = inner & (src == dst)
@@ -592,6 +590,84 @@ def _fair_cycle(avoid: BoolArray, holds: Sequence[BoolArray], src: IntArray, dst
     leg, here = _bfs(adjacency, here, back_home, nonempty=not loop)
     loop.extend(leg)
     return entry, loop
+
+
+def strong_components(size: int, src: IntArray, dst: IntArray) -> tuple[int, IntArray]:
+    """The strongly connected components of the graph on nodes ``0 .. size - 1`` with edges
+    ``src[i] -> dst[i]``: ``(count, label)`` with ``label[v]`` in ``0 .. count - 1``, equal for
+    two nodes exactly when each reaches the other. O(V + E).
+
+    Small graphs (up to :data:`~assured.config.CHECKER_OWN_SCC_MAX_TRANSITIONS` edges) go
+    through :func:`_pearce_components`, which needs nothing but the standard library; larger
+    ones through scipy's compiled implementation of the same algorithm, imported only then
+    (its import costs about as much as the whole check of a small mission).
+
+    >>> count, label = strong_components(4, np.array([0, 1, 2]), np.array([1, 0, 3]))
+    >>> count, label[0] == label[1], label[2] == label[3]
+    (3, True, False)
+    """
+    if len(src) <= config.CHECKER_OWN_SCC_MAX_TRANSITIONS:
+        return _pearce_components(size, src, dst)
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    graph = csr_matrix((np.ones(len(src), dtype=np.int8), (src, dst)), shape=(size, size))
+    count, label = connected_components(graph, directed=True, connection="strong")
+    return int(count), np.asarray(label, dtype=np.int64)
+
+
+def _pearce_components(size: int, src: IntArray, dst: IntArray) -> tuple[int, IntArray]:
+    """Pearce's one-stack SCC algorithm (IPL 2016, PEA_FIND_SCC2), with an explicit stack of
+    (node, next edge) frames instead of recursion. ``rindex[v]`` is the DFS visit number while
+    ``v`` is open and becomes its component's number once the component is closed; components
+    are numbered from ``size - 1`` down, as they are closed."""
+    offsets, grouped = group_by(src, dst, size)
+    first = offsets.tolist()
+    targets = grouped.tolist()
+    rindex = [0] * size
+    is_root = [False] * size
+    waiting: list[int] = []  # visited nodes whose component is not closed yet
+    visit = 1
+    component = size - 1
+    for start in range(size):
+        if rindex[start]:
+            continue
+        rindex[start] = visit
+        visit += 1
+        is_root[start] = True
+        frames = [(start, first[start])]
+        while frames:
+            node, edge = frames[-1]
+            if edge < first[node + 1]:
+                frames[-1] = (node, edge + 1)
+                successor = targets[edge]
+                if not rindex[successor]:  # tree edge: descend
+                    rindex[successor] = visit
+                    visit += 1
+                    is_root[successor] = True
+                    frames.append((successor, first[successor]))
+                elif rindex[successor] < rindex[node]:
+                    rindex[node] = rindex[successor]
+                    is_root[node] = False
+                continue
+            frames.pop()  # every edge of ``node`` seen: close it
+            if is_root[node]:
+                visit -= 1
+                while waiting and rindex[node] <= rindex[waiting[-1]]:
+                    member = waiting.pop()
+                    rindex[member] = component
+                    visit -= 1
+                rindex[node] = component
+                component -= 1
+            else:
+                waiting.append(node)
+            if frames:  # back in the parent: take the child's lowest reach
+                parent = frames[-1][0]
+                if rindex[node] < rindex[parent]:
+                    rindex[parent] = rindex[node]
+                    is_root[parent] = False
+    count = size - 1 - component
+    return count, np.asarray(rindex, dtype=np.int64) - (component + 1)
 
 
 def _bfs(adjacency: Mapping[int, list[tuple[int, int]]], start: int, is_goal: BoolArray,
