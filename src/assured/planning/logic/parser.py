@@ -14,7 +14,8 @@ The grammar lives in ``fltl.lark`` and is parsed with lark's LALR(1) parser, whi
 linear in the length of the text; the parse tree is turned into the AST of
 :mod:`assured.planning.logic.formula` without recursion, so deeply nested input cannot overflow the
 stack. Every input either parses or raises :class:`~assured.errors.FormulaSyntaxError` with the
-line, the column, a caret excerpt and what was expected, in plain words.
+line, the column, a caret excerpt and what was expected, in plain words. lark is imported and
+the parser built on the first formula or fluent read: a mission of patterns never pays for it.
 """
 
 from __future__ import annotations
@@ -23,7 +24,6 @@ import dataclasses
 import functools
 import re
 from collections.abc import Sequence
-from importlib import resources
 from typing import TYPE_CHECKING
 
 from assured import config
@@ -128,6 +128,8 @@ _WORD_HINTS = {
 def _parser(start: str) -> Lark:
     # lark (and its grammar of grammars, built when it is imported) is loaded on the first
     # formula: a mission of patterns only never pays for it
+    from importlib import resources
+
     from lark import Lark
 
     source = resources.files("assured.planning.logic").joinpath("fltl.lark")
