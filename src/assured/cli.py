@@ -13,7 +13,9 @@ the robot: 5). :data:`EXIT_CODES` is the whole set.
 from __future__ import annotations
 
 import contextlib
+import copy
 import gc
+import inspect
 import json
 import os
 import sys
@@ -1175,21 +1177,35 @@ def command_name(command: typer.models.CommandInfo) -> str:
     return command.callback.__name__.lower().replace("_", "-")
 
 
+def listed(command: typer.models.CommandInfo) -> typer.models.CommandInfo:
+    """``command`` as the app's own help lists it (its name and help text), with no parameters:
+    typer evaluates a command's annotations and builds its options when it builds the app, and
+    ``assured --help`` shows none of them."""
+    entry = copy.copy(command)
+    entry.name = command_name(command)
+    entry.help = command.help if command.help is not None else inspect.getdoc(command.callback)
+    entry.callback = _never_run
+    return entry
+
+
+def _never_run() -> None:  # pragma: no cover - a listed command is never parsed into a run
+    raise AssertionError("a command of the help listing was run")
+
+
 def app_for(argv: list[str]) -> typer.Typer:
     """``app`` with only the command that ``argv`` names, when it names one.
 
     Typer builds every command's parameters (annotations evaluated, a coercion adapter per
     option) before it parses anything; a process runs one command, so it builds just that one.
-    Anything else (``--help``, ``--version``, an unknown command) gets the whole app, whose
-    messages list every command.
+    Anything else (``--help``, ``--version``, no arguments, an unknown command) runs no command,
+    so it gets every command as :func:`listed`: the same messages, which list every command,
+    for a third of the instructions.
     """
     wanted = [command for command in app.registered_commands
               if argv and command_name(command) == argv[0]]
-    if not wanted:
-        return app
     single = typer.Typer(**APP_SETTINGS)  # type: ignore[arg-type]
     single.registered_callback = app.registered_callback
-    single.registered_commands = wanted
+    single.registered_commands = wanted or [listed(command) for command in app.registered_commands]
     return single
 
 
@@ -1199,7 +1215,7 @@ def main() -> None:
     # value the user set is kept
     os.environ.setdefault("OPENBLAS_NUM_THREADS", str(config.BLAS_THREADS))
     command_app = app_for(sys.argv[1:])
-    if command_app is not app:
+    if any(command.callback is not _never_run for command in command_app.registered_commands):
         # errors of the layers (a hybrid module that raised, with its traceback) go to stderr;
         # warnings such as an assumption violation are in the command's own report already.
         # Only a command runs layers: --help and --version never import logging.
