@@ -79,3 +79,18 @@ def test_check_of_a_small_closed_loop_imports_no_scipy(tmp_path: Path) -> None:
     run_command(["synth", str(MISSION), "-o", str(tmp_path), "--json"])
     imported, _ = run_command(["check", str(MISSION), str(tmp_path / "controller.json")])
     assert "numpy" in imported and "scipy" not in imported
+
+
+@pytest.mark.parametrize("args", [["--help"], [], ["--version"], ["bogus"], ["--bogus"]])
+def test_the_listing_app_says_what_the_whole_app_says(args: list[str]) -> None:
+    """Where no command is named, the app without options per command prints the same text
+    and exits with the same code as the whole app."""
+    from typer.testing import CliRunner
+
+    from assured.cli import app, app_for
+
+    runner = CliRunner()
+    whole, listing = runner.invoke(app, args), runner.invoke(app_for(args), args)
+    assert (listing.exit_code, listing.stdout, listing.stderr) == (
+        whole.exit_code, whole.stdout, whole.stderr)
+    assert whole.stdout + whole.stderr  # something was said
