@@ -1214,17 +1214,18 @@ def main() -> None:
     # before numpy is first imported (OpenBLAS reads it once, when it starts its threads); a
     # value the user set is kept
     os.environ.setdefault("OPENBLAS_NUM_THREADS", str(config.BLAS_THREADS))
-    command_app = app_for(sys.argv[1:])
-    if any(command.callback is not _never_run for command in command_app.registered_commands):
-        # errors of the layers (a hybrid module that raised, with its traceback) go to stderr;
-        # warnings such as an assumption violation are in the command's own report already.
-        # Only a command runs layers: --help and --version never import logging.
-        import logging
-
-        logging.basicConfig(level=logging.ERROR, format="%(name)s: %(levelname)s: %(message)s")
     if ONE_SHOT.intersection(sys.argv[1:2]):
         gc.disable()
     try:
+        command_app = app_for(sys.argv[1:])
+        if any(command.callback is not _never_run for command in command_app.registered_commands):
+            # errors of the layers (a hybrid module that raised, with its traceback) go to
+            # stderr; warnings such as an assumption violation are in the command's own report
+            # already. Only a command runs layers: --help and --version never import logging.
+            import logging
+
+            logging.basicConfig(level=logging.ERROR,
+                                format="%(name)s: %(levelname)s: %(message)s")
         command_app()
     except KeyboardInterrupt:
         err.print("interrupted")

@@ -603,7 +603,7 @@ def strong_components(size: int, src: IntArray, dst: IntArray) -> tuple[int, Int
     (its import costs about as much as the whole check of a small mission).
 
     >>> count, label = strong_components(4, np.array([0, 1, 2]), np.array([1, 0, 3]))
-    >>> count, label[0] == label[1], label[2] == label[3]
+    >>> count, bool(label[0] == label[1]), bool(label[2] == label[3])
     (3, True, False)
     """
     if len(src) <= config.CHECKER_OWN_SCC_MAX_TRANSITIONS:
