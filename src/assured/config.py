@@ -21,6 +21,12 @@ HEADING_KP: Final = 3.12
 TURN_RADIUS_PX: Final = 15
 MISSION_MAX_MINUTES: Final = 30
 
+#: Threads that numpy's BLAS (OpenBLAS) may start, set by the ``assured`` command when the user
+#: has not set ``OPENBLAS_NUM_THREADS``: synthesis and checking do no linear algebra, the rest
+#: multiplies small matrices, and the pool OpenBLAS starts when numpy is imported (one thread per
+#: core) costs more CPU time than the whole of a small mission's synthesis.
+BLAS_THREADS: Final = 1
+
 #: Largest game the product construction builds before giving up with a clear error.
 MAX_GAME_STATES: Final = 20_000_000
 
@@ -33,6 +39,10 @@ PROGRESS_DELAY_S: Final = 1.0
 PROGRESS_REDRAW_S: Final = 0.1
 #: Largest closed loop (environment x controller) the independent checker explores.
 MAX_CLOSED_LOOP_STATES: Final = 5_000_000
+#: Largest graph (in transitions) whose strongly connected components the checker finds with its
+#: own pure-Python algorithm (about 3 us a transition); larger ones use scipy's compiled one,
+#: whose import (about 0.2 s, 0.8 G instructions) costs more than the Python loop below this size.
+CHECKER_OWN_SCC_MAX_TRANSITIONS: Final = 50_000
 
 #: Largest intermediate product of a composition built two processes at a time; past it the
 #: composition is explored as a whole (``lts.compose``), since a product of some of the
