@@ -142,7 +142,7 @@ def test_running_out_of_memory_is_exit_4_with_a_message(tmp_path: Path,
     def exhausted(*_: object, **__: object) -> None:
         raise MemoryError
 
-    monkeypatch.setattr(cli, "load_problem", exhausted)
+    monkeypatch.setattr(cli, "synthesize_spec", exhausted)
     code, output = invoke("synth", str(mission))
     assert code == cli.EXIT_LIMIT
     assert output.startswith("error: out of memory") and "--max-states" in output

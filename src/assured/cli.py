@@ -39,6 +39,7 @@ from assured.textfile import file_is_fsp
 if TYPE_CHECKING:
     from assured.planning.game.problem import ControlProblem
     from assured.planning.synthesis.directed import DirectedProblem
+    from assured.planning.synthesis.pipeline import SynthesisResult
     from assured.robot.design import StepLog
     from assured.robot.params import RobotParams
     from assured.robot.serial_link import SerialConfig
@@ -237,6 +238,44 @@ def load_problem(path: Path, max_states: int = config.MAX_GAME_STATES
     return loaded.name, loaded.problem
 
 
+def load_checked(path: Path, max_states: int) -> tuple[ControlProblem, tuple[str, ...]]:
+    """What ``check`` verifies: a YAML mission as written, every entry in its exact form (not
+    the sound strengthening synthesis may have solved), with one line per such entry."""
+    if file_is_fsp(path, FSP_SUFFIXES):
+        return load_problem(path, max_states)[1], ()
+    from assured.planning.mission.compiler import load_mission
+
+    loaded = load_mission(path)
+    lines = tuple(
+        f"{entry.label}: checked exact, as written (one two-state monitor per location; "
+        f"synthesis solves its sound strengthening)" for entry in loaded.strengthened
+    )
+    return loaded.checked_problem, lines
+
+
+def synthesize_spec(
+    path: Path, *, max_states: int, minimise_controller: bool,
+    progress: Callable[[str, int], None] | None,
+) -> tuple[str, ControlProblem, SynthesisResult, tuple[str, ...]]:
+    """Synthesise a YAML mission (through its entries' readings: exact, or a sound
+    strengthening, :mod:`assured.planning.synthesis.readings`) or an FSP specification.
+    Returns the name, the problem solved, the result and one line per reading."""
+    from assured.planning.synthesis.pipeline import synthesize
+
+    if file_is_fsp(path, FSP_SUFFIXES):
+        name, problem = load_problem(path, max_states)
+        result = synthesize(problem, minimise_controller=minimise_controller,
+                            progress=progress, max_states=max_states)
+        return name, problem, result, ()
+    from assured.planning.mission.compiler import load_mission
+    from assured.planning.synthesis.readings import synthesize_mission
+
+    loaded = load_mission(path)
+    done = synthesize_mission(loaded, minimise_controller=minimise_controller,
+                              progress=progress, max_states=max_states)
+    return loaded.name, done.result.problem, done.result, done.readings
+
+
 def load_directed(path: Path) -> tuple[str, DirectedProblem]:
     """The problem of ``path`` for directed synthesis: an FSP plant stays as its components;
     a YAML mission's environment is one component."""
@@ -286,10 +325,9 @@ def synth(
     An unrealizable verdict is given as soon as the solver knows it; the minimal core and the
     environment's winning play cost one synthesis per mission entry, so they come with
     --explain (or from assured explain)."""
-    from assured.planning.synthesis.pipeline import synthesize
-
     with clean_errors():
         began = time.perf_counter()
+        readings: tuple[str, ...] = ()
         if directed:
             from assured.planning.synthesis.directed import synthesize_directed
 
@@ -301,16 +339,17 @@ def synth(
                     max_states=max_states,
                 )
         else:
-            name, problem = load_problem(mission, max_states)
             with progress_display(not as_json) as progress:
-                result = synthesize(
-                    problem, minimise_controller=not no_minimise, progress=progress,
+                name, problem, result, readings = synthesize_spec(
+                    mission, minimise_controller=not no_minimise, progress=progress,
                     max_states=max_states,
                 )
         written: list[str] = []
         if output is not None:
             written = write_controller_files(result.controller, output, name)
         summary = result.summary()
+        if readings:
+            summary["readings"] = list(readings)
         summary["total_seconds"] = round(time.perf_counter() - began, 6)
         summary["mission"] = str(mission)
         summary["files"] = written
@@ -392,6 +431,8 @@ def print_synthesis(summary: dict[str, object]) -> None:
         f"{summary['total_seconds']:.3f} s with loading",
         markup=False,
     )
+    for reading in summary.get("readings", ()):  # type: ignore[attr-defined]
+        out.print(f"  reading     {reading}", markup=False)
     for path in summary["files"]:  # type: ignore[attr-defined]
         out.print(f"  wrote {path}", markup=False)
     for warning in summary.get("warnings", ()):  # type: ignore[attr-defined]
@@ -417,7 +458,7 @@ def check(
     from assured.planning.checker.check import check_controller
 
     with clean_errors():
-        _, problem = load_problem(mission, max(max_states, config.MAX_GAME_STATES))
+        problem, readings = load_checked(mission, max(max_states, config.MAX_GAME_STATES))
         lts, kind = read_controller_file(
             controller, controllable=problem.environment.controllable,
             alphabet=problem.environment.actions,
@@ -435,10 +476,13 @@ def check(
                     for v in report.violations
                 ],
                 "seconds": report.seconds,
+                **({"readings": list(readings)} if readings else {}),
             }))
         else:
             out.print(f"read {controller} as {FORMATS[kind]}", markup=False)
             out.print(report.summary(), markup=False)
+            for line in readings:
+                out.print(f"reading: {line}", markup=False)
     raise typer.Exit(EXIT_OK if report.ok else EXIT_VIOLATION)
 
 
@@ -483,6 +527,7 @@ def mission_summary(mission: object) -> dict[str, object]:
         "alert_zone": cells(mission.alert_cells),
         "regions": {name: cells(members) for name, members in sorted(mission.regions.items())},
         "entries": [pattern.label for pattern in mission.patterns],
+        "readings": {label: reading.describe() for label, reading in mission.readings},
     }
 
 
@@ -503,11 +548,11 @@ def explain(
     from assured.planning.explain.drawing import draw_png as draw_explanation
     from assured.planning.explain.explanation import explain as explain_mission
     from assured.planning.mission.compiler import load_mission
-    from assured.planning.synthesis.pipeline import synthesize
+    from assured.planning.synthesis.readings import synthesize_mission
 
     with clean_errors():
         loaded = load_mission(mission)
-        if synthesize(loaded.problem, max_states=max_states).realizable:
+        if synthesize_mission(loaded, max_states=max_states).result.realizable:
             if as_json:
                 print(json.dumps({"name": loaded.name, "realizable": True, "explanation": None}))
             else:
@@ -729,7 +774,7 @@ def run(
     plot and summary."""
     from assured.planning.checker.check import check_controller
     from assured.planning.mission.compiler import load_mission
-    from assured.planning.synthesis.pipeline import synthesize
+    from assured.planning.synthesis.readings import synthesize_mission
     from assured.show import draw_png, print_mission
 
     with clean_errors(), live_view(view, host, port) as hub:
@@ -749,15 +794,18 @@ def run(
         if not as_json:
             print_mission(loaded, out)
         with progress_display(not as_json) as progress:
-            result = synthesize(loaded.problem, progress=progress)
+            done = synthesize_mission(loaded, progress=progress)
+        result = done.result
         summary = result.summary()
+        if done.readings:
+            summary["readings"] = list(done.readings)
         summary["total_seconds"] = round(time.perf_counter() - began, 6)
         summary["files"] = write_controller_files(result.controller, output, loaded.name)
         if not as_json:
             print_synthesis(summary)
         if result.controller is None:
             raise typer.Exit(EXIT_UNREALIZABLE)
-        report = check_controller(loaded.problem, result.controller)
+        report = check_controller(loaded.checked_problem, result.controller)
         draw_png(loaded, output / "mission.png")
         if not as_json:
             out.print(report.summary(), markup=False)

@@ -24,6 +24,11 @@ MISSION_MAX_MINUTES: Final = 30
 #: Largest game the product construction builds before giving up with a clear error.
 MAX_GAME_STATES: Final = 20_000_000
 
+#: Fair visit and fair patrolling over at most this many locations compile their exact monitor
+#: (2^n - 1 states; at 10, a game of about 250 000 states on a 8 x 16 grid, synthesised in about
+#: 2 s); over more, a sound strengthening with a linear monitor (docs/semantics.md).
+FAIR_EXACT_LOCATIONS: Final = 10
+
 #: Whether ``assured synth`` explores the composition on the fly (directed synthesis of a
 #: non-blocking controller, ``--directed``) rather than building the whole reachable game.
 SYNTH_DIRECTED: Final = False

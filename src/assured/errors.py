@@ -70,6 +70,11 @@ class GameTooLargeError(AssuredError, RuntimeError):
     """The product game would exceed the configured state limit."""
 
 
+class UndecidedError(GameTooLargeError):
+    """No verdict within the limits: a sound strengthening of the mission was unrealizable and
+    the exact problem is beyond them (a limit reached, like :class:`GameTooLargeError`)."""
+
+
 class UntrustworthyResultError(AssuredError, RuntimeError):
     """A result computed from the user's data that the data cannot support (an identification
     from a log that did not excite the plant, a poor fit, uncertain parameters); the message

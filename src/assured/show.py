@@ -83,8 +83,11 @@ def _segments(mission: Mission) -> Iterator[Segment]:
         f"problem: {len(problem.safety)} safety, {len(problem.guarantees)} goals, "
         f"{len(problem.assumptions)} assumptions, {len(problem.fluents)} fluents; "
         f"environment {problem.environment.num_states} states, "
-        f"{problem.environment.num_transitions} transitions\n\n"
+        f"{problem.environment.num_transitions} transitions\n"
     ), "dim"
+    for label, reading in mission.readings:  # which compiled form a fairness entry has
+        yield f"reading: {label}: {reading.describe()}\n", "dim"
+    yield "\n", ""
 
     header = "".join(f"{col:^{_CELL_WIDTH + 1}}" for col in range(grid.cols))
     yield " " * (margin + 1) + header.rstrip() + "\n", "dim"

@@ -7,9 +7,9 @@ robot), a :class:`Replanner` is asked for a new plan: the same mission, with eve
 known so far added to the workspace and the robot's current cell as the start. A
 :class:`MissionReplanner` does that for a mission file through the planning pipeline
 (:func:`~assured.planning.mission.compiler.load_mission`,
-:func:`~assured.planning.synthesis.pipeline.synthesize`); where no controller exists any more it
-gives the explanation (:func:`~assured.planning.explain.explanation.explain`) instead. Planning
-stays in the composition root: perception only reports what it sees.
+:func:`~assured.planning.synthesis.readings.synthesize_mission`); where no controller exists
+any more it gives the explanation (:func:`~assured.planning.explain.explanation.explain`)
+instead. Planning stays in the composition root: perception only reports what it sees.
 """
 
 from __future__ import annotations
@@ -21,11 +21,11 @@ from pathlib import Path
 from typing import Protocol
 
 from assured.enactor.observers import EnactorObserver
-from assured.errors import InputError, MissionError
+from assured.errors import InputError, MissionError, UndecidedError
 from assured.planning.automata.lts import LTS
 from assured.planning.mission.compiler import Mission, load_mission
 from assured.planning.mission.environment import cell_of_action
-from assured.planning.synthesis.pipeline import synthesize
+from assured.planning.synthesis.readings import synthesize_mission
 from assured.workspace.grid import Cell, Grid
 
 __all__ = ["MissionReplanner", "Plan", "Replanner", "controller_identity", "route_cells"]
@@ -74,7 +74,10 @@ class MissionReplanner:
                 f"with the obstacles {sorted(obstacles)} and the robot at {start} the mission "
                 f"is no longer valid: {error}",))
         self.missions.append(mission)
-        result = synthesize(mission.problem)
+        try:
+            result = synthesize_mission(mission).result
+        except UndecidedError as error:  # fairness beyond the exact bound, strengthening lost
+            return Plan(None, mission.grid, explanation=(str(error),), mission=mission)
         if result.controller is None:
             return Plan(None, mission.grid, explanation=self._explain(mission), mission=mission)
         observers = tuple(self.observers_for(mission)) if self.observers_for else ()

@@ -44,7 +44,7 @@ from assured.perception.tracker import Tracker
 from assured.planning.automata.lts import LTS
 from assured.planning.mission.compiler import Mission, load_mission
 from assured.planning.mission.environment import cell_of_action
-from assured.planning.synthesis.pipeline import synthesize
+from assured.planning.synthesis.readings import synthesize_mission
 from assured.rig.core import Rig
 from assured.rig.remote import RemoteEnactor
 from assured.rig.start import start_cell_seen
@@ -199,7 +199,7 @@ def plan_for_obstacles(mission_path: str | Path, detected: frozenset[Cell]) -> t
         raise MissionError(
             f"with the obstacles the camera found ({sorted(detected)}) the mission is no "
             f"longer valid: {error}") from None
-    controller = synthesize(mission.problem).controller
+    controller = synthesize_mission(mission).result.controller
     if controller is None:
         raise MissionError(
             f"{mission_path}: unrealizable with the obstacles the camera found "

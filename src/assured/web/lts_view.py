@@ -107,10 +107,10 @@ def controller_data(
 
 def mission_controller_data(mission: Mission, source: str) -> dict[str, Any]:
     """Synthesise ``mission`` and describe its controller (or why there is none)."""
-    from assured.planning.synthesis.pipeline import synthesize
+    from assured.planning.synthesis.readings import synthesize_mission
 
     scene = mission_scene(mission)
-    result = synthesize(mission.problem)
+    result = synthesize_mission(mission).result
     if result.strategy is None or result.controller is None:
         from assured.planning.explain.explanation import explain
         from assured.planning.explain.play import play_cells

@@ -56,6 +56,7 @@ from typing import Literal
 import yaml
 from pydantic import ValidationError
 
+from assured import config
 from assured.errors import (
     FormulaSyntaxError,
     InputError,
@@ -80,7 +81,7 @@ from assured.planning.logic.formula import (
 from assured.planning.mission import patterns, registry
 from assured.planning.mission.environment import robot_environment
 from assured.planning.mission.messages import validation_error
-from assured.planning.mission.patterns import CompiledPattern, Region
+from assured.planning.mission.patterns import CompiledPattern, Reading, Region
 from assured.planning.mission.registry import Entry, Policy
 from assured.planning.mission.schema import EntrySpec, MissionSpec, ZoneSpec
 from assured.planning.mission.source import Document, KeyPath, compose, format_path
@@ -167,10 +168,30 @@ class Mission:
     regions: Mapping[str, frozenset[Cell]] = field(default_factory=dict)
     patterns: tuple[CompiledPattern, ...] = ()
     patrol_targets: tuple[frozenset[Cell], ...] = ()
+    #: where some entry was compiled to a sound strengthening (``problem`` is what synthesis
+    #: solves), the problem with every entry in its exact form; None when ``problem`` is exact
+    exact_problem: ControlProblem | None = None
+
+    @property
+    def checked_problem(self) -> ControlProblem:
+        """The mission as written, every entry exact: what a controller is checked against."""
+        return self.exact_problem or self.problem
+
+    @property
+    def readings(self) -> tuple[tuple[str, Reading], ...]:
+        """``(entry label, reading)`` of each entry with two readings (fair visit and fair
+        patrolling), in file order."""
+        return tuple((p.label, p.reading) for p in self.patterns if p.reading is not None)
+
+    @property
+    def strengthened(self) -> tuple[CompiledPattern, ...]:
+        """The entries compiled to their sound strengthening."""
+        return tuple(p for p in self.patterns if p.original is not None)
 
 
 def load_mission(
     path: str | Path, *, obstacles: Iterable[Cell] | None = None, start: Cell | None = None,
+    fair_exact_locations: int = config.FAIR_EXACT_LOCATIONS,
 ) -> Mission:
     """Read and compile the mission file at ``path`` (see :func:`parse_mission`).
 
@@ -206,12 +227,13 @@ def load_mission(
             "command needs a YAML mission (its grid, cells and regions); `assured synth` and "
             "`assured check` read FSP specifications"
         )
-    return parse_mission(text, source, obstacles=obstacles, start=start)
+    return parse_mission(text, source, obstacles=obstacles, start=start,
+                         fair_exact_locations=fair_exact_locations)
 
 
 def parse_mission(
     text: str, source: str, *, obstacles: Iterable[Cell] | None = None,
-    start: Cell | None = None,
+    start: Cell | None = None, fair_exact_locations: int = config.FAIR_EXACT_LOCATIONS,
 ) -> Mission:
     """Validate and compile a mission written in YAML; ``source`` names it in error messages.
 
@@ -220,7 +242,8 @@ def parse_mission(
     problem, with file, line, column and key path. ``obstacles``, when given, replaces the
     file's ``workspace.obstacles`` (the simulation plans with the obstacles the camera found);
     ``start``, when given, replaces ``workspace.start`` (a run planned again mid-way starts
-    where the robot stands).
+    where the robot stands). Fair visit and fair patrolling over more than
+    ``fair_exact_locations`` locations compile their sound strengthening (``Mission.readings``).
 
     The paper's worked example (rows 0..1, columns 0..2), written with patterns:
 
@@ -265,7 +288,7 @@ def parse_mission(
         workspace["start"] = (int(start[0]), int(start[1]))
     if workspace:
         spec = spec.model_copy(update={"workspace": spec.workspace.model_copy(update=workspace)})
-    return _Compiler(document, spec).compile()
+    return _Compiler(document, spec, fair_exact_locations).compile()
 
 
 # ==================================================================================================
@@ -281,7 +304,9 @@ class _Compiler:
     Linear in the number of cells named by the file plus the size of the environment.
     """
 
-    def __init__(self, document: Document, spec: MissionSpec) -> None:
+    def __init__(self, document: Document, spec: MissionSpec,
+                 fair_exact_locations: int = config.FAIR_EXACT_LOCATIONS) -> None:
+        self.fair_exact_locations = fair_exact_locations
         self.document = document
         self.spec = spec
         self.source = document.source
@@ -361,6 +386,11 @@ class _Compiler:
         problem = ControlProblem.from_objectives(
             name, self.environment, tuple(objectives), (*user_fluents, *extra)
         )
+        originals = {id(c.objective): c.original for c in entries if c.original is not None}
+        exact_problem = ControlProblem.from_objectives(
+            name, self.environment, tuple(originals.get(id(o), o) for o in objectives),
+            (*user_fluents, *extra),
+        ) if originals else None
         return Mission(
             name=name,
             source=self.source,
@@ -374,6 +404,7 @@ class _Compiler:
             regions={n: frozenset(c) for n, c in self.region_cells.items()},
             patterns=entries,
             patrol_targets=tuple(dict.fromkeys(targets)),
+            exact_problem=exact_problem,
         )
 
     def visited_by(

@@ -48,6 +48,7 @@ from typing import TypeVar
 
 import numpy as np
 
+from assured import config
 from assured.errors import GameTooLargeError, InputError, SourceLocation
 from assured.planning.automata.automaton import VIOLATION, BoolArray, IntTable, Monitor
 from assured.planning.automata.labels import (
@@ -87,10 +88,13 @@ from assured.workspace.grid import Cell, Grid
 
 __all__ = [
     "ALERT",
+    "EXACT",
     "MOVE_FAILED",
+    "STRENGTHENED",
     "CompiledPattern",
     "Condition",
     "Location",
+    "Reading",
     "Region",
     "alert_fluent",
     "alert_in",
@@ -307,6 +311,37 @@ def _disjoint(what: str, locations: Sequence[Location]) -> None:
 # ==================================================================================================
 # The result
 # ==================================================================================================
+#: A reading equivalent to the template.
+EXACT = "exact"
+#: A sound strengthening of the template: every run it allows satisfies the template.
+STRENGTHENED = "strengthened"
+
+
+@dataclass(frozen=True)
+class Reading:
+    """Which compiled form a pattern with two of them got (fair visit, fair patrolling).
+
+    ``kind`` is :data:`EXACT` or :data:`STRENGTHENED`; ``locations`` is n; ``monitor_states``
+    the size of the monitor compiled; ``how`` says what it is, in a few words."""
+
+    kind: str
+    locations: int
+    monitor_states: int
+    how: str
+
+    @property
+    def exact_states(self) -> int:
+        """The size of the exact monitor, ``2^n - 1`` (docs/semantics.md)."""
+        return (1 << self.locations) - 1
+
+    def describe(self) -> str:
+        """``strengthened (the locations in cyclic order ..., 33 states; exact: 2^32 - 1)``."""
+        if self.kind == EXACT:
+            return f"exact ({self.how})"
+        return (f"strengthened ({self.how}; the exact monitor would have 2^{self.locations} - 1 "
+                f"= {self.exact_states:,} states)")
+
+
 @dataclass(frozen=True)
 class CompiledPattern:
     """A pattern instance: its catalogue name, FLTL template and compiled form.
@@ -320,6 +355,10 @@ class CompiledPattern:
     template: Formula
     objective: Objective
     meaning: str = ""
+    #: which reading of the template ``objective`` is, for patterns that have two (fairness)
+    reading: Reading | None = None
+    #: for a strengthened reading, the template's exact form (what the checker verifies)
+    original: Objective | None = None
 
     @property
     def label(self) -> str:
@@ -350,13 +389,14 @@ def _result(
     pattern: str, template: Formula, *, label: str | None, ident: str, meaning: str,
     safety: Iterable[Formula] = (), guarantees: Iterable[Formula] = (),
     assumptions: Iterable[Formula] = (), fluents: Iterable[Fluent] = (),
-    monitors: Iterable[Monitor] = (),
+    monitors: Iterable[Monitor] = (), reading: Reading | None = None,
+    original: Objective | None = None,
 ) -> CompiledPattern:
     objective = Objective(
         label or ident, tuple(safety), tuple(guarantees), tuple(assumptions), tuple(fluents),
         tuple(monitors),
     )
-    return CompiledPattern(pattern, template, objective, meaning)
+    return CompiledPattern(pattern, template, objective, meaning, reading, original)
 
 
 # ==================================================================================================
@@ -556,6 +596,62 @@ def fairness_bits(name: str, sets: Sequence[frozenset[str]]) -> Monitor:
     return tabulate(name, sets, 0, step, {})
 
 
+def fairness_conjuncts(name: str, sets: Sequence[frozenset[str]]) -> list[Monitor]:
+    """The same safety as :func:`fairness_bits`, one monitor per conjunct
+    ``[](l_i -> X(!l_i W l(i+1)%n))``: two states each (bit ``i`` alone).
+
+    Their product is the exact monitor, but it is never built here: the independent checker
+    steps each of them along the closed loop and meets only the combinations a controller
+    reaches (for a controller of :func:`fairness_order`, at most n + 1). O(n) states in all.
+    """
+    n = len(sets)
+
+    def conjunct(i: int) -> Monitor:
+        # local set 0 is l_i, set 1 is l(i+1)%n (the same set when n == 1)
+        def step(pending: bool, hit: frozenset[int]) -> bool | None:
+            if 0 in hit:
+                return None if pending and 1 not in hit else True
+            return False if 1 in hit else pending
+
+        return tabulate(f"{name} of location {i + 1}", [sets[i], sets[(i + 1) % n]], False,
+                        step, {})
+
+    return [conjunct(i) for i in range(n)]
+
+
+def fairness_order(
+    name: str, sets: Sequence[frozenset[str]], *, value: str | None = None
+) -> Monitor:
+    r"""The sound strengthening of fair visit and fair patrolling: arrivals in the locations
+    follow the cyclic order ``l_k, l(k+1)%n, ...``; any other arrival in a location, or one
+    that is in two locations at once, is a violation.
+
+    Without ``value`` (fair patrolling) the first arrival may be in any location: the states are
+    "none yet" and "the last one was ``l_k``", n + 1 states. With ``value`` (fair visit) the
+    first arrival must be in ``l_1`` and ``value`` is "every location was visited" (the last
+    one was reached after the others): the states are "the last one was ``l_k``" before and
+    after that, and "none yet", 2n states. Every run that respects this order satisfies
+    ``/\ [](l_i -> X(!l_i W l(i+1)%n))``: between two arrivals in ``l_i`` lies one in every
+    other location, ``l(i+1)%n`` among them (docs/semantics.md). Built as a counter, O(n).
+    """
+    n = len(sets)
+    free_start = value is None
+
+    def step(state: tuple[int, bool], hit: frozenset[int]) -> tuple[int, bool] | None:
+        last, done = state
+        if not hit:
+            return state
+        if len(hit) != 1:
+            return None
+        (arrived,) = hit
+        if not (free_start and last < 0) and arrived != (last + 1) % n:
+            return None
+        return (arrived, done or arrived == n - 1)
+
+    values = {value: lambda s: s[1]} if value is not None else {}
+    return tabulate(name, sets, (-1, False), step, values)
+
+
 def visit_counter(
     name: str, actions: frozenset[str], times: int, *, value: str | None,
     at_most: bool,
@@ -718,18 +814,31 @@ def _fairness(b: _Builder, locations: Sequence[Location]) -> list[Formula]:
 
 def fair_visit(
     locations: Sequence[Location], *, ident: str = "fair_visit", label: str | None = None,
-    where: SourceLocation | None = None,
+    where: SourceLocation | None = None, exact_locations: int = config.FAIR_EXACT_LOCATIONS,
 ) -> CompiledPattern:
     """Fair visit: ``/\\ <> l_i && /\\ [](l_i -> X(!l_i W l(i+1)%n))``: visit all, and none again
-    before its successor; latches plus fairness bits."""
+    before its successor. Up to ``exact_locations`` locations: latches plus the exact fairness
+    bits; beyond, the strengthening of :func:`fairness_order` (``l_1`` first, then in cyclic
+    order) with the goal "all visited", and the exact form kept as ``original``."""
     locations = _locations("fair_visit", locations)
     b = _Builder(where)
     covered = visit(locations, ident=ident, where=where)
     template = b.all([covered.template, *_fairness(b, locations)])
-    bits = fairness_bits(f"{ident} fairness", [arrivals(loc) for loc in locations])
-    return _result("fair_visit", template, label=label, ident=ident,
-                   guarantees=covered.guarantees, monitors=[*covered.monitors, bits],
-                   meaning=f"visit {_names(locations)}, none again before the next in turn")
+    sets = [arrivals(loc) for loc in locations]
+    meaning = f"visit {_names(locations)}, none again before the next in turn"
+    if len(locations) <= exact_locations:
+        bits = fairness_bits(f"{ident} fairness", sets)
+        return _result("fair_visit", template, label=label, ident=ident,
+                       guarantees=covered.guarantees, monitors=[*covered.monitors, bits],
+                       meaning=meaning, reading=_exact_reading(bits, len(locations)))
+    order = fairness_order(f"{ident} cyclic order", sets, value=f"{ident}.done")
+    original = Objective(label or ident, (), covered.guarantees, (), (), (
+        *covered.monitors, *fairness_conjuncts(f"{ident} fairness", sets)))
+    return _result(
+        "fair_visit", template, label=label, ident=ident, guarantees=[Atom(f"{ident}.done")],
+        monitors=[order], meaning=meaning, original=original,
+        reading=_strengthened_reading(order, len(locations), "from the first location"),
+    )
 
 
 # ==================================================================================================
@@ -845,19 +954,42 @@ def strict_ordered_patrolling(
 
 def fair_patrolling(
     locations: Sequence[Location], *, ident: str = "fair_patrolling", label: str | None = None,
-    where: SourceLocation | None = None,
+    where: SourceLocation | None = None, exact_locations: int = config.FAIR_EXACT_LOCATIONS,
 ) -> CompiledPattern:
-    """Fair patrolling: ``/\\ []<> l_i && /\\ [](l_i -> X(!l_i W l(i+1)%n))``."""
+    """Fair patrolling: ``/\\ []<> l_i && /\\ [](l_i -> X(!l_i W l(i+1)%n))``. Up to
+    ``exact_locations`` locations: the goals and the exact fairness bits; beyond, the goals and
+    the strengthening of :func:`fairness_order` (cyclic order from whichever location comes
+    first), with the exact form kept as ``original``."""
     locations = _locations("fair_patrolling", locations)
     b = _Builder(where)
     patrolled = patrolling(locations, ident=ident, where=where)
     template = b.all([patrolled.template, *_fairness(b, locations)])
-    bits = fairness_bits(f"{ident} fairness", [arrivals(loc) for loc in locations])
+    sets = [arrivals(loc) for loc in locations]
+    meaning = f"visit {_names(locations)} again and again, none twice before the next in turn"
+    if len(locations) <= exact_locations:
+        bits = fairness_bits(f"{ident} fairness", sets)
+        return _result(
+            "fair_patrolling", template, label=label, ident=ident,
+            guarantees=patrolled.guarantees, monitors=[*patrolled.monitors, bits],
+            meaning=meaning, reading=_exact_reading(bits, len(locations)),
+        )
+    order = fairness_order(f"{ident} cyclic order", sets)
+    original = Objective(label or ident, (), patrolled.guarantees, (), (), (
+        *patrolled.monitors, *fairness_conjuncts(f"{ident} fairness", sets)))
     return _result(
-        "fair_patrolling", template, label=label, ident=ident,
-        guarantees=patrolled.guarantees, monitors=[*patrolled.monitors, bits],
-        meaning=f"visit {_names(locations)} again and again, none twice before the next in turn",
+        "fair_patrolling", template, label=label, ident=ident, guarantees=patrolled.guarantees,
+        monitors=[*patrolled.monitors, order], meaning=meaning, original=original,
+        reading=_strengthened_reading(order, len(locations), "from the first one reached"),
     )
+
+
+def _exact_reading(bits: Monitor, n: int) -> Reading:
+    return Reading(EXACT, n, bits.num_states, f"one bit per location, {bits.num_states} states")
+
+
+def _strengthened_reading(order: Monitor, n: int, start: str) -> Reading:
+    return Reading(STRENGTHENED, n, order.num_states,
+                   f"the locations in cyclic order {start}, {order.num_states} states")
 
 
 # ==================================================================================================

@@ -113,6 +113,11 @@ class EntryContext(Protocol):
         """The cells of an ``alert_in`` zone (rows, columns and cells checked)."""
         ...
 
+    @property
+    def fair_exact_locations(self) -> int:
+        """Fair visit and fair patrolling over more locations compile their strengthening."""
+        ...
+
 
 Compile = Callable[[EntryContext, Entry], CompiledPattern]
 
@@ -251,9 +256,16 @@ def _locations(
         context.require_motion(entry.path, entry.key)
         found = context.locations(entry.path, entry.value, entry.key, policy=policy,
                                   avoiding=avoiding)
+        if entry.key in _FAIR:
+            return function(found, exact_locations=context.fair_exact_locations,
+                            **entry.options)
         return function(found, **entry.options)
 
     return compile_entry
+
+
+#: The patterns with an exact and a strengthened reading (by their number of locations).
+_FAIR = frozenset({"fair_visit", "fair_patrolling"})
 
 
 def _avoided(context: EntryContext, entry: Entry) -> list[Location]:
