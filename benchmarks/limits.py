@@ -6,13 +6,17 @@
    ``future_avoidance`` and ``past_avoidance`` (they used to end in a RecursionError).
 3. *Counting*: ``lower``, ``exact`` and ``upper_restricted_avoidance`` with ``times: 10000`` on
    the paper's 4 x 5 grid (target: seconds, mission loading included).
-4. *Fair patrolling over 32 locations*: the exact monitor needs 2^32 - 1 states (no smaller one
-   exists, docs/semantics.md), so the figure shown is how fast the limit answers (exit 4); 12
-   locations are synthesised for comparison.
+4. *Fair patrolling and fair visit over 32 locations* (target: seconds): the exact monitor
+   would need 2^32 - 1 states (no smaller one exists), so beyond 10 locations they are solved in
+   their sound strengthening, a cyclic-order counter of n + 1 (visit: 2n) states
+   (docs/semantics.md); the controller is then checked by ``assured check`` against the formula
+   as written (one two-state monitor per location), and that check is a row of its own. 10
+   locations (the exact reading's bound) are synthesised for comparison.
 
-Each run is a fresh ``assured synth MISSION --json`` process (start-up included), one run each:
-wall and CPU seconds (the CPU figure is the one to read on a shared machine), peak RSS,
-exit code and game/controller sizes.
+Each run is a fresh ``assured synth MISSION --json`` (or ``assured check``) process, start-up
+included, one run each: wall and CPU seconds (the CPU figure is the one to read on a shared
+machine), peak RSS, exit code, game/controller sizes (for a check: closed-loop states) and, for
+fair entries, the reading.
 
     python benchmarks/limits.py [--only NAME ...] [--timeout 300]
 """
@@ -84,15 +88,26 @@ def missions() -> dict[str, str]:
             f"name: u\n{small}mission:\n  - patrol: [[0, 0]]\n"
             "  - upper_restricted_avoidance: {location: [3, 4], times: 10000}\n"
         ),
-        "fair_patrolling 12 locations": (
-            f"name: f12\nworkspace: {{rows: 8, cols: 16, start: [0, 0]}}\nmission:\n"
-            f"  - fair_patrolling: {json.dumps(fair[:12])}\n"
+        "fair_patrolling 10 locations (exact)": (
+            f"name: f10\nworkspace: {{rows: 8, cols: 16, start: [0, 0]}}\nmission:\n"
+            f"  - fair_patrolling: {json.dumps(fair[:10])}\n"
         ),
-        "fair_patrolling 32 locations (limit)": (
+        "fair_patrolling 32 locations": (
             f"name: f32\nworkspace: {{rows: 8, cols: 16, start: [0, 0]}}\nmission:\n"
             f"  - fair_patrolling: {json.dumps(fair)}\n"
         ),
+        "fair_visit 32 locations": (
+            f"name: v32\nworkspace: {{rows: 8, cols: 16, start: [0, 0]}}\nmission:\n"
+            f"  - fair_visit: {json.dumps(fair)}\n"
+        ),
     }
+
+
+def _reading(summary: dict[str, object]) -> str:
+    """``strengthened``/``exact`` of the first fair entry, or nothing."""
+    readings = summary.get("readings") or []
+    assert isinstance(readings, list)
+    return str(readings[0]).split(": ", 1)[1].split(" (")[0] if readings else ""
 
 
 def main() -> None:
@@ -101,23 +116,36 @@ def main() -> None:
     parser.add_argument("--timeout", type=float, default=300.0)
     args = parser.parse_args()
     print(f"{'workload':44} {'exit':>4} {'wall s':>8} {'cpu s':>8} {'peak MB':>8} "
-          f"{'game states':>12} {'controller':>10}")
+          f"{'game states':>12} {'controller':>10}  reading")
     with tempfile.TemporaryDirectory() as folder:
         for name, text in missions().items():
             if args.only and not any(part in name for part in args.only):
                 continue
             path = Path(folder) / "mission.yaml"
             path.write_text(text)
+            written = Path(folder) / "out"
             seconds, cpu, peak_mb, code, out = run_measured(
-                [sys.executable, "-m", "assured", "synth", str(path), "--json"], args.timeout
+                [sys.executable, "-m", "assured", "synth", str(path), "--json", "-o",
+                 str(written)], args.timeout,
             )
             game = controller = "-"
+            reading = ""
             if out.strip():
                 summary = json.loads(out)
                 game = f"{summary.get('game_states', '-'):,}" if "game_states" in summary else "-"
                 controller = str(summary.get("controller_states", "-"))
+                reading = _reading(summary)
             print(f"{name:44} {code:>4} {seconds:>8.2f} {cpu:>8.2f} {peak_mb:>8.0f} {game:>12} "
-                  f"{controller:>10}", flush=True)
+                  f"{controller:>10}  {reading}", flush=True)
+            if reading != "strengthened" or code != 0:
+                continue
+            seconds, cpu, peak_mb, code, out = run_measured(
+                [sys.executable, "-m", "assured", "check", str(path),
+                 str(written / "controller.json"), "--json"], args.timeout,
+            )
+            loop = f"{json.loads(out)['closed_loop_states']:,}" if out.strip() else "-"
+            print(f"{'  check against the formula as written':44} {code:>4} {seconds:>8.2f} "
+                  f"{cpu:>8.2f} {peak_mb:>8.0f} {loop:>12} {'-':>10}  exact", flush=True)
 
 
 if __name__ == "__main__":

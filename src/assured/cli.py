@@ -40,6 +40,7 @@ if TYPE_CHECKING:
     from assured.planning.game.problem import ControlProblem
     from assured.planning.synthesis.directed import DirectedProblem
     from assured.planning.synthesis.pipeline import SynthesisResult
+    from assured.planning.synthesis.readings import MissionSynthesis
     from assured.robot.design import StepLog
     from assured.robot.params import RobotParams
     from assured.robot.serial_link import SerialConfig
@@ -256,24 +257,24 @@ def load_checked(path: Path, max_states: int) -> tuple[ControlProblem, tuple[str
 def synthesize_spec(
     path: Path, *, max_states: int, minimise_controller: bool,
     progress: Callable[[str, int], None] | None,
-) -> tuple[str, ControlProblem, SynthesisResult, tuple[str, ...]]:
+) -> tuple[str, ControlProblem, SynthesisResult, MissionSynthesis | None]:
     """Synthesise a YAML mission (through its entries' readings: exact, or a sound
     strengthening, :mod:`assured.planning.synthesis.readings`) or an FSP specification.
-    Returns the name, the problem solved, the result and one line per reading."""
+    Returns the name, the problem solved, the result and, for a mission, which readings."""
     from assured.planning.synthesis.pipeline import synthesize
 
     if file_is_fsp(path, FSP_SUFFIXES):
         name, problem = load_problem(path, max_states)
         result = synthesize(problem, minimise_controller=minimise_controller,
                             progress=progress, max_states=max_states)
-        return name, problem, result, ()
+        return name, problem, result, None
     from assured.planning.mission.compiler import load_mission
     from assured.planning.synthesis.readings import synthesize_mission
 
     loaded = load_mission(path)
     done = synthesize_mission(loaded, minimise_controller=minimise_controller,
                               progress=progress, max_states=max_states)
-    return loaded.name, done.result.problem, done.result, done.readings
+    return loaded.name, done.result.problem, done.result, done
 
 
 def load_directed(path: Path) -> tuple[str, DirectedProblem]:
@@ -328,6 +329,7 @@ def synth(
     with clean_errors():
         began = time.perf_counter()
         readings: tuple[str, ...] = ()
+        decided: MissionSynthesis | None = None
         if directed:
             from assured.planning.synthesis.directed import synthesize_directed
 
@@ -340,10 +342,11 @@ def synth(
                 )
         else:
             with progress_display(not as_json) as progress:
-                name, problem, result, readings = synthesize_spec(
+                name, problem, result, decided = synthesize_spec(
                     mission, minimise_controller=not no_minimise, progress=progress,
                     max_states=max_states,
                 )
+                readings = decided.readings if decided is not None else ()
         written: list[str] = []
         if output is not None:
             written = write_controller_files(result.controller, output, name)
@@ -368,7 +371,10 @@ def synth(
             from assured.planning.explain.explanation import explain as explain_mission
             from assured.planning.mission.compiler import load_mission
 
-            why = explain_mission(load_mission(mission))
+            loaded = load_mission(mission)
+            if decided is not None and decided.decided_exactly:  # explain the exact problem
+                loaded = loaded.read_exactly()
+            why = explain_mission(loaded)
             summary["explanation"] = {"kind": why.kind, "core": list(why.core_labels),
                                       "reasons": list(why.reasons)}
             if not as_json:
@@ -552,7 +558,10 @@ def explain(
 
     with clean_errors():
         loaded = load_mission(mission)
-        if synthesize_mission(loaded, max_states=max_states).result.realizable:
+        decided = synthesize_mission(loaded, max_states=max_states)
+        if decided.decided_exactly:  # the strengthening was unrealizable: explain the exact one
+            loaded = loaded.read_exactly()
+        if decided.result.realizable:
             if as_json:
                 print(json.dumps({"name": loaded.name, "realizable": True, "explanation": None}))
             else:

@@ -49,7 +49,7 @@ from __future__ import annotations
 import difflib
 import re
 from collections.abc import Iterable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path, PurePath
 from typing import Literal
 
@@ -182,6 +182,11 @@ class Mission:
         """``(entry label, reading)`` of each entry with two readings (fair visit and fair
         patrolling), in file order."""
         return tuple((p.label, p.reading) for p in self.patterns if p.reading is not None)
+
+    def read_exactly(self) -> Mission:
+        """This mission with ``problem`` the exact one (for an explanation of a verdict that was
+        decided on the exact problem)."""
+        return replace(self, problem=self.checked_problem, exact_problem=None)
 
     @property
     def strengthened(self) -> tuple[CompiledPattern, ...]:

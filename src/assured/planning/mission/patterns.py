@@ -36,7 +36,10 @@ Each compiled form implies its template on every run (the tests check it on clos
 and is equivalent to it except where the template's weak ``X`` (MTSA: ``X`` holds when the
 formula's alphabet stops) makes the template weaker than the pattern's intent: lower and exact
 restricted avoidance compile the intended "at least n" and "exactly n" visits, which imply their
-templates (see docs/semantics.md).
+templates (see docs/semantics.md). Fair visit and fair patrolling over more than
+:data:`assured.config.FAIR_EXACT_LOCATIONS` locations compile a sound strengthening (their
+:class:`Reading`), which implies the template but not conversely; their exact form is kept as
+``CompiledPattern.original`` for the checker.
 """
 
 from __future__ import annotations
