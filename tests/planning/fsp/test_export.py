@@ -488,3 +488,14 @@ def test_fast_labels_keep_their_errors() -> None:
 def test_sequential_alphabets_are_sorted_with_numbers_as_numbers() -> None:
     lts = parse_fsp("P = (b -> go[10] -> a -> go[2] -> go[1][3] -> P).\n").lts("P")
     assert lts.actions == ("a", "b", "go.1.3", "go.2", "go.10")
+
+
+@pytest.mark.parametrize("kind", ["fair_patrolling", "fair_visit"])
+def test_a_strengthened_fairness_exports_as_what_is_solved(kind: str) -> None:
+    """Beyond the exact bound the FSP holds the strengthening (and says so) and reads back to
+    the same game."""
+    mission = parse_mission(
+        f"workspace: {{rows: 2, cols: 3, start: [0, 0]}}\nmission:\n"
+        f"  - {kind}: [[0, 1], [1, 2], [0, 2]]\n", "fair.yaml", fair_exact_locations=2)
+    text = assert_same_game(mission)
+    assert "//   reading: strengthened (the locations in cyclic order" in text

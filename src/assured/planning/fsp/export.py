@@ -549,6 +549,7 @@ class _Writer:
 
     def _objectives(self) -> list[str]:
         templates = {p.label: p.template for p in self.mission.patterns}
+        readings = dict(self.mission.readings)
         forms = {id(f.monitor): f for f in self.monitor_forms}
         names = {**self.fluent_names, **self.value_names}
         sections: list[str] = []
@@ -557,6 +558,8 @@ class _Writer:
             template = templates.get(objective.label)
             if template is not None:
                 lines.append(f"//   template: {_render(template, names)}")
+            if objective.label in readings:  # a strengthening is written as what is solved
+                lines.append(f"//   reading: {readings[objective.label].describe()}")
             entry = _EntryNames(self.names, _camel(objective.label, "Entry"), sum(
                 len(part) for part in (objective.safety, objective.guarantees,
                                        objective.assumptions)
