@@ -3,11 +3,11 @@
 Exit codes (each outcome its own): 0 success (realizable, check passed, run completed); 1 a check
 that found violations (``check``, a monitored run that broke a formula or an assumption, a run
 that did not complete); 2 bad input (what, where and how to fix it), or an optional dependency
-missing; 3 unrealizable; 4 a limit reached (a game too large); 5 a runtime fault stopped the
-robot (lost camera, stale pose, lost link, SIGINT) or a part could not be connected; 6 a result
-the data cannot support (``identify`` or ``tune --log`` on a step log that does not determine
-the plant); 130 interrupted (Ctrl-C) while no run was going (a run that is interrupted stops
-the robot: 5). :data:`EXIT_CODES` is the whole set.
+missing; 3 unrealizable; 4 a limit reached (a game too large, or no verdict within the limits);
+5 a runtime fault stopped the robot (lost camera, stale pose, lost link, SIGINT) or a part could
+not be connected; 6 a result the data cannot support (``identify`` or ``tune --log`` on a step
+log that does not determine the plant); 130 interrupted (Ctrl-C) while no run was going (a run
+that is interrupted stops the robot: 5). :data:`EXIT_CODES` is the whole set.
 """
 
 from __future__ import annotations
