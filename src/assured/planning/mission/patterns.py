@@ -824,23 +824,42 @@ def fair_visit(
     bits; beyond, the strengthening of :func:`fairness_order` (``l_1`` first, then in cyclic
     order) with the goal "all visited", and the exact form kept as ``original``."""
     locations = _locations("fair_visit", locations)
+    return _fair("fair_visit", locations, visit(locations, ident=ident, where=where),
+                 ident=ident, label=label, where=where, exact_locations=exact_locations,
+                 meaning=f"visit {_names(locations)}, none again before the next in turn")
+
+
+def _fair(
+    pattern: str, locations: Sequence[Location], base: CompiledPattern, *, ident: str,
+    label: str | None, where: SourceLocation | None, exact_locations: int, meaning: str,
+) -> CompiledPattern:
+    """Fair visit or fair patrolling on top of ``base`` (the visit or the patrolling of the
+    locations): its exact reading up to ``exact_locations`` locations, its strengthening beyond
+    (the base's latches then give way to the value "all visited" of the counter)."""
     b = _Builder(where)
-    covered = visit(locations, ident=ident, where=where)
-    template = b.all([covered.template, *_fairness(b, locations)])
+    template = b.all([base.template, *_fairness(b, locations)])
     sets = [arrivals(loc) for loc in locations]
-    meaning = f"visit {_names(locations)}, none again before the next in turn"
-    if len(locations) <= exact_locations:
+    n = len(locations)
+    if n <= exact_locations:
         bits = fairness_bits(f"{ident} fairness", sets)
-        return _result("fair_visit", template, label=label, ident=ident,
-                       guarantees=covered.guarantees, monitors=[*covered.monitors, bits],
-                       meaning=meaning, reading=_exact_reading(bits, len(locations)))
-    order = fairness_order(f"{ident} cyclic order", sets, value=f"{ident}.done")
-    original = Objective(label or ident, (), covered.guarantees, (), (), (
-        *covered.monitors, *fairness_conjuncts(f"{ident} fairness", sets)))
+        return _result(pattern, template, label=label, ident=ident,
+                       guarantees=base.guarantees, monitors=[*base.monitors, bits],
+                       meaning=meaning, reading=Reading(
+                           EXACT, n, bits.num_states,
+                           f"one bit per location, {bits.num_states} states"))
+    visiting = pattern == "fair_visit"
+    order = fairness_order(f"{ident} cyclic order", sets,
+                           value=f"{ident}.done" if visiting else None)
+    original = Objective(label or ident, (), base.guarantees, (), (), (
+        *base.monitors, *fairness_conjuncts(f"{ident} fairness", sets)))
+    start = "from the first location" if visiting else "from the first one reached"
     return _result(
-        "fair_visit", template, label=label, ident=ident, guarantees=[Atom(f"{ident}.done")],
-        monitors=[order], meaning=meaning, original=original,
-        reading=_strengthened_reading(order, len(locations), "from the first location"),
+        pattern, template, label=label, ident=ident,
+        guarantees=[Atom(f"{ident}.done")] if visiting else base.guarantees,
+        monitors=[order] if visiting else [*base.monitors, order], meaning=meaning,
+        original=original, reading=Reading(
+            STRENGTHENED, n, order.num_states,
+            f"the locations in cyclic order {start}, {order.num_states} states"),
     )
 
 
@@ -964,35 +983,11 @@ def fair_patrolling(
     the strengthening of :func:`fairness_order` (cyclic order from whichever location comes
     first), with the exact form kept as ``original``."""
     locations = _locations("fair_patrolling", locations)
-    b = _Builder(where)
-    patrolled = patrolling(locations, ident=ident, where=where)
-    template = b.all([patrolled.template, *_fairness(b, locations)])
-    sets = [arrivals(loc) for loc in locations]
-    meaning = f"visit {_names(locations)} again and again, none twice before the next in turn"
-    if len(locations) <= exact_locations:
-        bits = fairness_bits(f"{ident} fairness", sets)
-        return _result(
-            "fair_patrolling", template, label=label, ident=ident,
-            guarantees=patrolled.guarantees, monitors=[*patrolled.monitors, bits],
-            meaning=meaning, reading=_exact_reading(bits, len(locations)),
-        )
-    order = fairness_order(f"{ident} cyclic order", sets)
-    original = Objective(label or ident, (), patrolled.guarantees, (), (), (
-        *patrolled.monitors, *fairness_conjuncts(f"{ident} fairness", sets)))
-    return _result(
-        "fair_patrolling", template, label=label, ident=ident, guarantees=patrolled.guarantees,
-        monitors=[*patrolled.monitors, order], meaning=meaning, original=original,
-        reading=_strengthened_reading(order, len(locations), "from the first one reached"),
+    return _fair(
+        "fair_patrolling", locations, patrolling(locations, ident=ident, where=where),
+        ident=ident, label=label, where=where, exact_locations=exact_locations,
+        meaning=f"visit {_names(locations)} again and again, none twice before the next in turn",
     )
-
-
-def _exact_reading(bits: Monitor, n: int) -> Reading:
-    return Reading(EXACT, n, bits.num_states, f"one bit per location, {bits.num_states} states")
-
-
-def _strengthened_reading(order: Monitor, n: int, start: str) -> Reading:
-    return Reading(STRENGTHENED, n, order.num_states,
-                   f"the locations in cyclic order {start}, {order.num_states} states")
 
 
 # ==================================================================================================
