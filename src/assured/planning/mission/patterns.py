@@ -338,11 +338,11 @@ class Reading:
         return (1 << self.locations) - 1
 
     def describe(self) -> str:
-        """``strengthened (the locations in cyclic order ..., 33 states; exact: 2^32 - 1)``."""
+        """``exact (...)`` or ``strengthened (..., 33 states; the exact monitor ...)``."""
         if self.kind == EXACT:
             return f"exact ({self.how})"
-        return (f"strengthened ({self.how}; the exact monitor would have 2^{self.locations} - 1 "
-                f"= {self.exact_states:,} states)")
+        return (f"strengthened ({self.how}; the exact monitor of disjoint locations has "
+                f"2^{self.locations} - 1 = {self.exact_states:,} states)")
 
 
 @dataclass(frozen=True)
@@ -635,7 +635,8 @@ def fairness_order(
     one was reached after the others): the states are "the last one was ``l_k``" before and
     after that, and "none yet", 2n states. Every run that respects this order satisfies
     ``/\ [](l_i -> X(!l_i W l(i+1)%n))``: between two arrivals in ``l_i`` lies one in every
-    other location, ``l(i+1)%n`` among them (docs/semantics.md). Built as a counter, O(n).
+    other location, ``l(i+1)%n`` among them (docs/semantics.md). Only the O(n) reachable
+    states are built, each with one entry per action class (at most n + 1): O(n^2) steps.
     """
     n = len(sets)
     free_start = value is None
