@@ -3,11 +3,11 @@
 Exit codes (each outcome its own): 0 success (realizable, check passed, run completed); 1 a check
 that found violations (``check``, a monitored run that broke a formula or an assumption, a run
 that did not complete); 2 bad input (what, where and how to fix it), or an optional dependency
-missing; 3 unrealizable; 4 a limit reached (a game too large); 5 a runtime fault stopped the
-robot (lost camera, stale pose, lost link, SIGINT) or a part could not be connected; 6 a result
-the data cannot support (``identify`` or ``tune --log`` on a step log that does not determine
-the plant); 130 interrupted (Ctrl-C) while no run was going (a run that is interrupted stops
-the robot: 5). :data:`EXIT_CODES` is the whole set.
+missing; 3 unrealizable; 4 a limit reached (a game too large, or no verdict within the limits);
+5 a runtime fault stopped the robot (lost camera, stale pose, lost link, SIGINT) or a part could
+not be connected; 6 a result the data cannot support (``identify`` or ``tune --log`` on a step
+log that does not determine the plant); 130 interrupted (Ctrl-C) while no run was going (a run
+that is interrupted stops the robot: 5). :data:`EXIT_CODES` is the whole set.
 """
 
 from __future__ import annotations
@@ -42,6 +42,8 @@ if TYPE_CHECKING:
     from assured.console import SafeConsole
     from assured.planning.game.problem import ControlProblem
     from assured.planning.synthesis.directed import DirectedProblem
+    from assured.planning.synthesis.pipeline import SynthesisResult
+    from assured.planning.synthesis.readings import MissionSynthesis
     from assured.robot.design import StepLog
     from assured.robot.params import RobotParams
     from assured.robot.serial_link import SerialConfig
@@ -217,7 +219,7 @@ PortOpt = Annotated[int, typer.Option("--port", parser=checked.PORT,
 
 #: commands that run once and exit: the entry point switches the cyclic garbage collector off
 #: for them (synthesis makes no reference cycles worth collecting, and full collections over the
-#: ~10^6 objects that numpy, pydantic and lark leave after start-up cost 30-80 ms of a run that
+#: ~10^6 objects that numpy, typer and lark leave after start-up cost 30-80 ms of a run that
 #: lasts half a second). Never done inside the library or for in-process calls of the app.
 ONE_SHOT = frozenset({"synth", "check", "export", "show", "explain"})
 
@@ -239,6 +241,46 @@ def load_problem(path: Path, max_states: int = config.MAX_GAME_STATES,
 
     loaded = load_mission(path)
     return loaded.name, loaded.problem
+
+
+def load_checked(path: Path, max_states: int,
+                 progress: Callable[[str, int], None] | None = None,
+                 ) -> tuple[ControlProblem, tuple[str, ...]]:
+    """What ``check`` verifies: a YAML mission as written, every entry in its exact form (not
+    the sound strengthening synthesis may have solved), with one line per such entry."""
+    if file_is_fsp(path, FSP_SUFFIXES):
+        return load_problem(path, max_states, progress)[1], ()
+    from assured.planning.mission.compiler import load_mission
+
+    loaded = load_mission(path)
+    lines = tuple(
+        f"{entry.label}: checked exact, as written (one two-state monitor per location; "
+        f"synthesis solves its sound strengthening)" for entry in loaded.strengthened
+    )
+    return loaded.checked_problem, lines
+
+
+def synthesize_spec(
+    path: Path, *, max_states: int, minimise_controller: bool,
+    progress: Callable[[str, int], None] | None,
+) -> tuple[str, ControlProblem, SynthesisResult, MissionSynthesis | None]:
+    """Synthesise a YAML mission (through its entries' readings: exact, or a sound
+    strengthening, :mod:`assured.planning.synthesis.readings`) or an FSP specification.
+    Returns the name, the problem solved, the result and, for a mission, which readings."""
+    from assured.planning.synthesis.pipeline import synthesize
+
+    if file_is_fsp(path, FSP_SUFFIXES):
+        name, problem = load_problem(path, max_states, progress)
+        result = synthesize(problem, minimise_controller=minimise_controller,
+                            progress=progress, max_states=max_states)
+        return name, problem, result, None
+    from assured.planning.mission.compiler import load_mission
+    from assured.planning.synthesis.readings import synthesize_mission
+
+    loaded = load_mission(path)
+    done = synthesize_mission(loaded, minimise_controller=minimise_controller,
+                              progress=progress, max_states=max_states)
+    return loaded.name, done.result.problem, done.result, done
 
 
 def load_directed(path: Path) -> tuple[str, DirectedProblem]:
@@ -290,10 +332,10 @@ def synth(
     An unrealizable verdict is given as soon as the solver knows it; the minimal core and the
     environment's winning play cost a check per mission entry (docs/explain.md), so they come
     with --explain (or from assured explain)."""
-    from assured.planning.synthesis.pipeline import synthesize
-
     with clean_errors():
         began = time.perf_counter()
+        readings: tuple[str, ...] = ()
+        decided: MissionSynthesis | None = None
         if directed:
             from assured.planning.synthesis.directed import synthesize_directed
 
@@ -306,15 +348,17 @@ def synth(
                 )
         else:
             with progress_display(not as_json) as progress:
-                name, problem = load_problem(mission, max_states, progress)
-                result = synthesize(
-                    problem, minimise_controller=not no_minimise, progress=progress,
+                name, problem, result, decided = synthesize_spec(
+                    mission, minimise_controller=not no_minimise, progress=progress,
                     max_states=max_states,
                 )
+                readings = decided.readings if decided is not None else ()
         written: list[str] = []
         if output is not None:
             written = write_controller_files(result.controller, output, name)
         summary = result.summary()
+        if readings:
+            summary["readings"] = list(readings)
         summary["total_seconds"] = round(time.perf_counter() - began, 6)
         summary["mission"] = str(mission)
         summary["files"] = written
@@ -333,7 +377,10 @@ def synth(
             from assured.planning.explain.explanation import explain as explain_mission
             from assured.planning.mission.compiler import load_mission
 
-            why = explain_mission(load_mission(mission))
+            loaded = load_mission(mission)
+            if decided is not None and decided.decided_exactly:  # explain the exact problem
+                loaded = loaded.read_exactly()
+            why = explain_mission(loaded, max_states=max_states)
             summary["explanation"] = {"kind": why.kind, "core": list(why.core_labels),
                                       "reasons": list(why.reasons)}
             if not as_json:
@@ -396,6 +443,8 @@ def print_synthesis(summary: dict[str, object]) -> None:
         f"{summary['total_seconds']:.3f} s with loading",
         markup=False,
     )
+    for reading in summary.get("readings", ()):  # type: ignore[attr-defined]
+        out.print(f"  reading     {reading}", markup=False)
     for path in summary["files"]:  # type: ignore[attr-defined]
         out.print(f"  wrote {path}", markup=False)
     for warning in summary.get("warnings", ()):  # type: ignore[attr-defined]
@@ -422,7 +471,8 @@ def check(
 
     with clean_errors():
         with progress_display(not as_json, "checking") as progress:
-            _, problem = load_problem(mission, max(max_states, config.MAX_GAME_STATES), progress)
+            problem, readings = load_checked(
+                mission, max(max_states, config.MAX_GAME_STATES), progress)
             lts, kind = read_controller_file(
                 controller, controllable=problem.environment.controllable,
                 alphabet=problem.environment.actions,
@@ -440,10 +490,13 @@ def check(
                     for v in report.violations
                 ],
                 "seconds": report.seconds,
+                **({"readings": list(readings)} if readings else {}),
             }))
         else:
             out.print(f"read {controller} as {FORMATS[kind]}", markup=False)
             out.print(report.summary(), markup=False)
+            for line in readings:
+                out.print(f"reading: {line}", markup=False)
     raise typer.Exit(EXIT_OK if report.ok else EXIT_VIOLATION)
 
 
@@ -488,6 +541,7 @@ def mission_summary(mission: object) -> dict[str, object]:
         "alert_zone": cells(mission.alert_cells),
         "regions": {name: cells(members) for name, members in sorted(mission.regions.items())},
         "entries": [pattern.label for pattern in mission.patterns],
+        "readings": {label: reading.describe() for label, reading in mission.readings},
     }
 
 
@@ -509,11 +563,20 @@ def explain(
     from assured.planning.explain.drawing import draw_png as draw_explanation
     from assured.planning.explain.explanation import explain as explain_mission
     from assured.planning.mission.compiler import load_mission
+    from assured.planning.synthesis.readings import synthesize_mission
 
     with clean_errors():
         loaded = load_mission(mission)
-        whole = whole_check(loaded.problem, max_states=max_states)
-        if whole.realizable:
+        whole: SynthesisResult | None = None
+        if loaded.strengthened:  # its verdict may come from the exact reading
+            decided = synthesize_mission(loaded, max_states=max_states)
+            if decided.decided_exactly:  # the strengthening was unrealizable: explain the exact
+                loaded = loaded.read_exactly()
+            realizable = decided.result.realizable
+        else:  # the core search's own first check, handed on so that it is not repeated
+            whole = whole_check(loaded.problem, max_states=max_states)
+            realizable = whole.realizable
+        if realizable:
             if as_json:
                 print(json.dumps({"name": loaded.name, "realizable": True, "explanation": None}))
             else:
@@ -737,7 +800,7 @@ def run(
     plot and summary."""
     from assured.planning.checker.check import check_controller
     from assured.planning.mission.compiler import load_mission
-    from assured.planning.synthesis.pipeline import synthesize
+    from assured.planning.synthesis.readings import synthesize_mission
     from assured.show import draw_png, print_mission
 
     with clean_errors(), live_view(view, host, port) as hub:
@@ -757,15 +820,18 @@ def run(
         if not as_json:
             print_mission(loaded, out)
         with progress_display(not as_json) as progress:
-            result = synthesize(loaded.problem, progress=progress)
+            done = synthesize_mission(loaded, progress=progress)
+        result = done.result
         summary = result.summary()
+        if done.readings:
+            summary["readings"] = list(done.readings)
         summary["total_seconds"] = round(time.perf_counter() - began, 6)
         summary["files"] = write_controller_files(result.controller, output, loaded.name)
         if not as_json:
             print_synthesis(summary)
         if result.controller is None:
             raise typer.Exit(EXIT_UNREALIZABLE)
-        report = check_controller(loaded.problem, result.controller)
+        report = check_controller(loaded.checked_problem, result.controller)
         draw_png(loaded, output / "mission.png")
         if not as_json:
             out.print(report.summary(), markup=False)
