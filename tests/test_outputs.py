@@ -226,7 +226,10 @@ def test_an_interrupted_rerun_leaves_the_old_set_or_the_new_one(
             rerun.kill()
         if stop == signal.SIGINT:
             assert "Traceback" not in stderr, stderr
-            assert rerun.returncode in (0, 2, 5, 130), (rerun.returncode, stderr)
+            # -SIGINT: the signal came before the interpreter had set its handler (the first
+            # milliseconds), and the default action ended the process before it did anything
+            early = rerun.returncode == -signal.SIGINT and not stderr
+            assert rerun.returncode in (0, 2, 5, 130) or early, (rerun.returncode, stderr)
         manifest = old_or_new_set(folder, owned, [])
         if manifest["files"] not in [s["files"] for s in sets]:
             sets.append(manifest)

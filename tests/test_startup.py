@@ -94,3 +94,25 @@ def test_the_listing_app_says_what_the_whole_app_says(args: list[str]) -> None:
     assert (listing.exit_code, listing.stdout, listing.stderr) == (
         whole.exit_code, whole.stdout, whole.stderr)
     assert whole.stdout + whole.stderr  # something was said
+
+
+#: the ``assured`` script's entry point, with Ctrl-C arriving while the command line is imported
+INTERRUPTED_WHILE_STARTING = """
+import sys
+
+class CtrlCOnImport:
+    def find_spec(self, name, path=None, target=None):
+        if name == "assured.cli":
+            raise KeyboardInterrupt
+        return None
+
+sys.meta_path.insert(0, CtrlCOnImport())
+from assured.__main__ import run
+run()
+"""
+
+
+def test_an_interrupt_while_the_command_starts_is_exit_130_without_a_traceback() -> None:
+    done = subprocess.run([sys.executable, "-c", INTERRUPTED_WHILE_STARTING],
+                          capture_output=True, text=True, timeout=120)
+    assert (done.returncode, done.stderr) == (130, "interrupted\n")

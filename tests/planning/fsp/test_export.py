@@ -331,6 +331,9 @@ def pattern_missions(draw: st.DrawFn) -> str:
 # found by this test in CI: two entries read one region's arrival monitor, written twice
 @example("workspace: {rows: 2, cols: 2, start: [0, 0], obstacles: []}\n"
          "regions: {Zone: [[0, 0]]}\nmission:\n  - patrol: [Zone]\n  - patrol: [Zone]\n")
+# found by this test: an obstacle's arrival folded into two choices of one property state
+@example("workspace: {rows: 2, cols: 3, start: [0, 2], obstacles: [[0, 1]]}\n"
+         "regions: {Zone: [[0, 2]]}\nmission:\n  - fair_patrolling: [Zone, [0, 0]]\n")
 def test_generated_pattern_missions_round_trip_or_name_the_entry(text: str) -> None:
     """Every mission the YAML front end accepts is exported to FSP that reads back into the
     same game (states, transitions, verdict, bisimilar controllers), or the export names the

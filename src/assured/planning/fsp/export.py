@@ -640,9 +640,11 @@ class _Writer:
                 target = int(monitor.table[q, klass])
                 if target != VIOLATION:
                     by_target[number[target]] += grouped[klass]
-            choices = [f"{self.labels.braced(actions)} -> Q{t}"
-                       if len(self.labels.items(actions)) > 1
-                       else f"{self.labels.items(actions)[0]} -> Q{t}"
+            # exact: a spare cell's action folded into two choices of one state would make the
+            # property nondeterministic (two transitions on one label), which FSP refuses
+            choices = [f"{self.labels.braced(actions, exact=True)} -> Q{t}"
+                       if len(self.labels.items(actions, exact=True)) > 1
+                       else f"{self.labels.items(actions, exact=True)[0]} -> Q{t}"
                        for t, actions in sorted(by_target.items())]
             for actions in by_target.values():
                 used.update(actions)
