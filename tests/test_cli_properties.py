@@ -252,7 +252,7 @@ def check_drawn_options(inputs: dict[str, Path], data: st.DataObject) -> None:
 
 def test_option_errors_name_the_option_the_value_and_the_fix(tmp_path: Path) -> None:
     code, stderr = invoke(["tune", "--damping", "2", "--plot", str(tmp_path / "t.png")])
-    assert code == 2 and "--damping" in stderr and "0 < value <= 1" in stderr
+    assert code == 2 and "--damping" in stderr and "0.01 <= value <= 1" in stderr
     code, stderr = invoke(["sim", str(MISSION), "--minutes", "nan"])
     assert code == 2 and "not a finite number" in stderr
     code, stderr = invoke(["tune", "--plot", str(tmp_path)])

@@ -8,6 +8,8 @@ synth, check, explain and export without recursion; malformed controller files a
 from __future__ import annotations
 
 import json
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -146,6 +148,35 @@ def test_running_out_of_memory_is_exit_4_with_a_message(tmp_path: Path,
     code, output = invoke("synth", str(mission))
     assert code == cli.EXIT_LIMIT
     assert output.startswith("error: out of memory") and "--max-states" in output
+
+
+#: a 256 x 256 grid whose moves may fail: a game of about 850,000 states, some 530 MB for
+#: the whole process
+LARGE = ("workspace: {rows: 256, cols: 256, start: [0, 0]}\n"
+         "capabilities: [{motion: {can_fail: true}}]\n"
+         "mission:\n  - patrol: [[0, 255], [255, 0], [255, 255]]\n")
+
+
+@pytest.mark.parametrize("command", ["synth", "explain"])
+def test_the_memory_budget_stops_a_large_mission_with_exit_4(tmp_path: Path, command: str) -> None:
+    """The assured process itself, as a user runs it: past --max-memory an allocation fails, the
+    limit is given back and the message written; never a traceback."""
+    mission = tmp_path / "large.yaml"
+    mission.write_text(LARGE)
+    done = subprocess.run([sys.executable, "-m", "assured", command, str(mission),
+                           "--max-memory", "300"], capture_output=True, text=True, timeout=300)
+    assert done.returncode == cli.EXIT_LIMIT, done.stderr
+    assert "Traceback" not in done.stderr
+    assert "out of memory" in done.stderr and "memory budget of 300 MB" in done.stderr
+
+
+def test_a_mission_within_the_memory_budget_is_not_disturbed(tmp_path: Path) -> None:
+    mission = tmp_path / "small.yaml"
+    mission.write_text("workspace: {rows: 1, cols: 2}\nmission:\n  - patrol: [[0, 1]]\n")
+    done = subprocess.run([sys.executable, "-m", "assured", "synth", str(mission), "--json",
+                           "--max-memory", "256"], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert json.loads(done.stdout)["realizable"] is True
 
 
 def test_a_count_of_thousands_exports_and_reads_back(tmp_path: Path) -> None:

@@ -19,6 +19,7 @@ import inspect
 import json
 import os
 import sys
+import threading
 import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -36,6 +37,7 @@ from assured.errors import (
     RigSetupError,
     UntrustworthyResultError,
 )
+from assured.memory import limit_memory, release_memory_limit
 from assured.textfile import file_is_fsp
 
 if TYPE_CHECKING:
@@ -133,9 +135,13 @@ def clean_errors() -> Iterator[None]:
         report_error(error)
         raise typer.Exit(EXIT_LIMIT) from None
     except MemoryError:
+        budget = release_memory_limit()
         report_error(
-            "out of memory: the problem is too large for this machine; simplify the mission "
-            f"or lower --max-states (default {config.MAX_GAME_STATES}) to stop earlier"
+            "out of memory: the problem needs more than the memory budget"
+            f"{f' of {budget:,} MB' if budget is not None else ''} (--max-memory, by "
+            f"default {config.MEMORY_BUDGET_SHARE:.0%} of this machine's memory); simplify the "
+            "mission, raise --max-memory on a machine that has it, or lower --max-states "
+            f"(default {config.MAX_GAME_STATES}) to stop before the big allocations"
         )
         raise typer.Exit(EXIT_LIMIT) from None
     except RigSetupError as error:
@@ -222,6 +228,9 @@ PortOpt = Annotated[int, typer.Option("--port", parser=checked.PORT,
 #: ~10^6 objects that numpy, typer and lark leave after start-up cost 30-80 ms of a run that
 #: lasts half a second). Never done inside the library or for in-process calls of the app.
 ONE_SHOT = frozenset({"synth", "check", "export", "show", "explain"})
+#: set by the entry point for those commands: only then is ``--max-memory`` made the process's
+#: data limit (an in-process call of the app, as in a test, keeps its process's own limits)
+ONE_SHOT_PROCESS = threading.Event()
 
 
 def load_problem(path: Path, max_states: int = config.MAX_GAME_STATES,
@@ -316,6 +325,11 @@ def synth(
                           help="Give up (exit 4) on a game (or an FSP composition) larger "
                           "than this.")
     ] = config.MAX_GAME_STATES,
+    max_memory: Annotated[
+        int | None, typer.Option("--max-memory", parser=checked.MEMORY_MB, metavar="MB",
+                                 help="Give up (exit 4) past this much memory (default: "
+                                 f"{config.MEMORY_BUDGET_SHARE:.0%} of this machine's).")
+    ] = None,
     with_explanation: Annotated[
         bool, typer.Option("--explain",
                            help="When unrealizable, also find why (as assured explain does).")
@@ -333,6 +347,7 @@ def synth(
     environment's winning play cost a check per mission entry (docs/explain.md), so they come
     with --explain (or from assured explain)."""
     with clean_errors():
+        limit_memory(max_memory, process=ONE_SHOT_PROCESS.is_set())
         began = time.perf_counter()
         readings: tuple[str, ...] = ()
         decided: MissionSynthesis | None = None
@@ -464,12 +479,18 @@ def check(
                           help="Give up (exit 4) on a closed loop (or an FSP composition) "
                           "larger than this.")
     ] = config.MAX_CLOSED_LOOP_STATES,
+    max_memory: Annotated[
+        int | None, typer.Option("--max-memory", parser=checked.MEMORY_MB, metavar="MB",
+                                 help="Give up (exit 4) past this much memory (default: "
+                                 f"{config.MEMORY_BUDGET_SHARE:.0%} of this machine's).")
+    ] = None,
 ) -> None:
     """Verify CONTROLLER against MISSION independently of the synthesiser; exit 1 on violations."""
     from assured.planning.automata.controller_files import FORMATS, read_controller_file
     from assured.planning.checker.check import check_controller
 
     with clean_errors():
+        limit_memory(max_memory, process=ONE_SHOT_PROCESS.is_set())
         with progress_display(not as_json, "checking") as progress:
             problem, readings = load_checked(
                 mission, max(max_states, config.MAX_GAME_STATES), progress)
@@ -555,6 +576,11 @@ def explain(
         int, typer.Option("--max-states", min=1,
                           help="Give up (exit 4) on a game larger than this.")
     ] = config.MAX_GAME_STATES,
+    max_memory: Annotated[
+        int | None, typer.Option("--max-memory", parser=checked.MEMORY_MB, metavar="MB",
+                                 help="Give up (exit 4) past this much memory (default: "
+                                 f"{config.MEMORY_BUDGET_SHARE:.0%} of this machine's).")
+    ] = None,
 ) -> None:
     """Why MISSION is unrealizable: a minimal core of its entries, the cause in plain words, and
     the environment's winning play (a lasso). Exit 0 when explained, and 0 with a note when the
@@ -566,6 +592,7 @@ def explain(
     from assured.planning.synthesis.readings import synthesize_mission
 
     with clean_errors():
+        limit_memory(max_memory, process=ONE_SHOT_PROCESS.is_set())
         loaded = load_mission(mission)
         whole: SynthesisResult | None = None
         if loaded.strengthened:  # its verdict may come from the exact reading
@@ -1288,6 +1315,7 @@ def main() -> None:
     os.environ.setdefault("OPENBLAS_NUM_THREADS", str(config.BLAS_THREADS))
     if ONE_SHOT.intersection(sys.argv[1:2]):
         gc.disable()
+        ONE_SHOT_PROCESS.set()
     try:
         command_app = app_for(sys.argv[1:])
         if any(command.callback is not _never_run for command in command_app.registered_commands):

@@ -14,7 +14,7 @@ traceback.
 ...     Finite(config.TUNING_DAMPING_RANGE, "the damping ratio")("nan")
 ... except typer.BadParameter as error:
 ...     print(error.message)
-'nan' is not a finite number; give the damping ratio as a number with 0 < value <= 1
+'nan' is not a finite number; give the damping ratio as a number with 0.01 <= value <= 1
 """
 
 from __future__ import annotations
@@ -162,6 +162,7 @@ FSP_FILE = OutputFile(example="mission.lts")
 CALIBRATION_FILE = OutputFile(example="calibration.json")
 STEP_LOG_FILE = OutputFile(example="step.csv")
 SEED = Whole(config.SEED_RANGE, "the seed")
+MEMORY_MB = Whole(config.MEMORY_BUDGET_RANGE_MB, "the memory budget in MB")
 PORT = Whole(config.PORT_RANGE, "the port")
 WATCHDOG_MS = Whole(config.WATCHDOG_RANGE_MS, "the firmware's watchdog timeout in ms")
 ROUNDS = Whole(config.SIM_ROUNDS_RANGE, "the number of patrol rounds")

@@ -30,6 +30,14 @@ BLAS_THREADS: Final = 1
 #: Largest game the product construction builds before giving up with a clear error.
 MAX_GAME_STATES: Final = 20_000_000
 
+#: The memory budget of ``synth``, ``check`` and ``explain`` (``--max-memory``) when none is
+#: given: this share of the machine's physical memory (the whole process takes about 0.7 KB per
+#: game state, so 2 GB holds about three million states). Past the budget an allocation fails and
+#: the command stops with exit 4 instead of driving the machine into swap.
+MEMORY_BUDGET_SHARE: Final = 0.8
+#: used where the machine's memory cannot be read
+MEMORY_BUDGET_FALLBACK_MB: Final = 4096
+
 #: Fair visit and fair patrolling over at most this many locations compile their exact monitor
 #: (2^n - 1 states; at 10, a game of about 250 000 states on a 8 x 16 grid, synthesised in about
 #: 2 s); over more, a sound strengthening with a linear monitor (docs/semantics.md).
@@ -241,7 +249,9 @@ PLANT_POLE_D_RANGE: Final = Range(1e-3, 1e3)
 HEADING_KP_RANGE: Final = Range(1e-3, 1e3)
 #: Damping ratio ``tune`` proposes a gain for: a P loop on K/(s(s+D)) has complex poles for
 #: 0 < zeta < 1 and a double real pole at 1; an overdamped loop is not what the design is for.
-TUNING_DAMPING_RANGE: Final = Range(0.0, 1.0, low_open=True)
+#: Below 0.01 the loop would ring for hundreds of periods (and zeta^2 in the gain's formula
+#: underflows to 0 for the tiniest values), so that is the lower end.
+TUNING_DAMPING_RANGE: Final = Range(0.01, 1.0)
 #: Differential command of a step log (each wheel's PWM is limited to 1).
 STEP_LOG_U_RANGE: Final = Range(-1.0, 1.0)
 #: Length of the turn a step log records: long enough for the turn rate to settle (1/D is about
@@ -251,6 +261,9 @@ STEP_LOG_SECONDS_RANGE: Final = Range(0.1, 600.0)
 PORT_RANGE: Final = Range(0, 65535)
 #: The firmware's watchdog timeouts (firmware/src/protocol.h: kMinWatchdogMs, kMaxWatchdogMs).
 WATCHDOG_RANGE_MS: Final = Range(20, 5000)
+#: ``--max-memory`` in MB: below about 256 MB the interpreter, numpy and its BLAS buffers alone
+#: would not start
+MEMORY_BUDGET_RANGE_MB: Final = Range(256, 2**24)
 #: Frame rate of ``camera-serve`` (frames per second) and how many frames it serves (0: no end).
 CAMERA_FPS_RANGE: Final = Range(0.0, 240.0, low_open=True)
 FRAME_COUNT_RANGE: Final = Range(0, 2**31 - 1)
