@@ -821,6 +821,10 @@ def run(
         parser=checked.WATCHDOG_MS,
         help="With --robot: the firmware stops the motors when no wheel command came for this "
              "long (ms).")] = config.WATCHDOG_MS,
+    link_timeout: Annotated[float, typer.Option(
+        parser=checked.LINK_TIMEOUT_S,
+        help="With --robot: the link counts as lost (motors stopped, the run ends) when no "
+             "valid frame came from the board for this long (s).")] = config.SERIAL_LINK_TIMEOUT_S,
 ) -> None:
     """The main job: show MISSION, synthesise and check its controller, then run it in the
     simulated world (or with --robot on a robot) and write the controller, trace, trajectory
@@ -842,7 +846,8 @@ def run(
         from assured.sim.realtime import check_run_parts
 
         check_run_parts(camera, robot, calibration)  # a bad camera is told before any work
-        serial = SerialConfig(watchdog_ms=watchdog_ms)  # its range: the option's kind
+        # their ranges: the options' kinds
+        serial = SerialConfig(watchdog_ms=watchdog_ms, link_timeout_s=link_timeout)
         loaded = load_mission(mission)
         if not as_json:
             print_mission(loaded, out)

@@ -165,6 +165,8 @@ SEED = Whole(config.SEED_RANGE, "the seed")
 MEMORY_MB = Whole(config.MEMORY_BUDGET_RANGE_MB, "the memory budget in MB")
 PORT = Whole(config.PORT_RANGE, "the port")
 WATCHDOG_MS = Whole(config.WATCHDOG_RANGE_MS, "the firmware's watchdog timeout in ms")
+LINK_TIMEOUT_S = Finite(config.SERIAL_LINK_TIMEOUT_RANGE_S, "the serial link timeout",
+                        "seconds")
 ROUNDS = Whole(config.SIM_ROUNDS_RANGE, "the number of patrol rounds")
 SIM_MINUTES = Finite(config.SIM_MINUTES_RANGE, "the simulated time limit", "minutes")
 RUN_SECONDS = Finite(config.RUN_SECONDS_RANGE, "the duration", "seconds")

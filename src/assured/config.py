@@ -261,6 +261,9 @@ STEP_LOG_SECONDS_RANGE: Final = Range(0.1, 600.0)
 PORT_RANGE: Final = Range(0, 65535)
 #: The firmware's watchdog timeouts (firmware/src/protocol.h: kMinWatchdogMs, kMaxWatchdogMs).
 WATCHDOG_RANGE_MS: Final = Range(20, 5000)
+#: ``run --link-timeout``: a lost link must be noticed within seconds; below two heartbeats
+#: every quiet moment would look like one
+SERIAL_LINK_TIMEOUT_RANGE_S: Final = Range(2 * SERIAL_HEARTBEAT_S, 10.0)
 #: ``--max-memory`` in MB: below about 256 MB the interpreter, numpy and its BLAS buffers alone
 #: would not start
 MEMORY_BUDGET_RANGE_MB: Final = Range(256, 2**24)

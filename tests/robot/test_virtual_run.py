@@ -56,7 +56,8 @@ def test_sigint_to_assured_run_stops_the_motors_and_keeps_the_trace(tmp_path: Pa
 
     child = subprocess.Popen(
         [sys.executable, "-m", "assured", "run", str(PAPER / "worked_example.yaml"), "--robot",
-         "virtual", "--watchdog-ms", str(PATIENT.watchdog_ms), "--json", "-o", str(tmp_path)],
+         "virtual", "--watchdog-ms", str(PATIENT.watchdog_ms),
+         "--link-timeout", str(PATIENT.link_timeout_s), "--json", "-o", str(tmp_path)],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         # interrupt once the robot is on its way: the trace (streamed as it runs) has a move

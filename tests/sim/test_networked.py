@@ -40,7 +40,8 @@ def test_assured_run_completes_mission_3_with_camera_serve_in_a_second_process(
             [sys.executable, "-m", "assured", "run", str(mission), "--robot", "virtual",
              "--camera", "zenoh/test/e2e", "--connect", endpoint, "--rounds", "1",
              "--camera-timeout", str(SHARED_MACHINE_CAMERA_TIMEOUT_S),
-             "--watchdog-ms", str(PATIENT.watchdog_ms), "-o", str(tmp_path)],
+             "--watchdog-ms", str(PATIENT.watchdog_ms),
+             "--link-timeout", str(PATIENT.link_timeout_s), "-o", str(tmp_path)],
             capture_output=True, text=True, timeout=300)
     finally:
         server.kill()
