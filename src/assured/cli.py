@@ -221,6 +221,11 @@ HostOpt = Annotated[
 ]
 PortOpt = Annotated[int, typer.Option("--port", parser=checked.PORT,
                                       help="Dashboard port (0: any free port).")]
+MaxMemoryOpt = Annotated[
+    int | None, typer.Option("--max-memory", parser=checked.MEMORY_MB, metavar="MB",
+                             help="Give up (exit 4) past this much memory (default: "
+                             f"{config.MEMORY_BUDGET_SHARE:.0%} of this machine's).")
+]
 
 
 #: commands that run once and exit: the entry point switches the cyclic garbage collector off
@@ -231,6 +236,12 @@ ONE_SHOT = frozenset({"synth", "check", "export", "show", "explain"})
 #: set by the entry point for those commands: only then is ``--max-memory`` made the process's
 #: data limit (an in-process call of the app, as in a test, keeps its process's own limits)
 ONE_SHOT_PROCESS = threading.Event()
+
+
+def budget_memory(budget_mb: int | None) -> None:
+    """``--max-memory`` as the process's data limit, in the ``assured`` process only."""
+    if ONE_SHOT_PROCESS.is_set():
+        limit_memory(budget_mb)
 
 
 def load_problem(path: Path, max_states: int = config.MAX_GAME_STATES,
@@ -325,11 +336,7 @@ def synth(
                           help="Give up (exit 4) on a game (or an FSP composition) larger "
                           "than this.")
     ] = config.MAX_GAME_STATES,
-    max_memory: Annotated[
-        int | None, typer.Option("--max-memory", parser=checked.MEMORY_MB, metavar="MB",
-                                 help="Give up (exit 4) past this much memory (default: "
-                                 f"{config.MEMORY_BUDGET_SHARE:.0%} of this machine's).")
-    ] = None,
+    max_memory: MaxMemoryOpt = None,
     with_explanation: Annotated[
         bool, typer.Option("--explain",
                            help="When unrealizable, also find why (as assured explain does).")
@@ -347,7 +354,7 @@ def synth(
     environment's winning play cost a check per mission entry (docs/explain.md), so they come
     with --explain (or from assured explain)."""
     with clean_errors():
-        limit_memory(max_memory, process=ONE_SHOT_PROCESS.is_set())
+        budget_memory(max_memory)
         began = time.perf_counter()
         readings: tuple[str, ...] = ()
         decided: MissionSynthesis | None = None
@@ -479,18 +486,14 @@ def check(
                           help="Give up (exit 4) on a closed loop (or an FSP composition) "
                           "larger than this.")
     ] = config.MAX_CLOSED_LOOP_STATES,
-    max_memory: Annotated[
-        int | None, typer.Option("--max-memory", parser=checked.MEMORY_MB, metavar="MB",
-                                 help="Give up (exit 4) past this much memory (default: "
-                                 f"{config.MEMORY_BUDGET_SHARE:.0%} of this machine's).")
-    ] = None,
+    max_memory: MaxMemoryOpt = None,
 ) -> None:
     """Verify CONTROLLER against MISSION independently of the synthesiser; exit 1 on violations."""
     from assured.planning.automata.controller_files import FORMATS, read_controller_file
     from assured.planning.checker.check import check_controller
 
     with clean_errors():
-        limit_memory(max_memory, process=ONE_SHOT_PROCESS.is_set())
+        budget_memory(max_memory)
         with progress_display(not as_json, "checking") as progress:
             problem, readings = load_checked(
                 mission, max(max_states, config.MAX_GAME_STATES), progress)
@@ -576,11 +579,7 @@ def explain(
         int, typer.Option("--max-states", min=1,
                           help="Give up (exit 4) on a game larger than this.")
     ] = config.MAX_GAME_STATES,
-    max_memory: Annotated[
-        int | None, typer.Option("--max-memory", parser=checked.MEMORY_MB, metavar="MB",
-                                 help="Give up (exit 4) past this much memory (default: "
-                                 f"{config.MEMORY_BUDGET_SHARE:.0%} of this machine's).")
-    ] = None,
+    max_memory: MaxMemoryOpt = None,
 ) -> None:
     """Why MISSION is unrealizable: a minimal core of its entries, the cause in plain words, and
     the environment's winning play (a lasso). Exit 0 when explained, and 0 with a note when the
@@ -592,7 +591,7 @@ def explain(
     from assured.planning.synthesis.readings import synthesize_mission
 
     with clean_errors():
-        limit_memory(max_memory, process=ONE_SHOT_PROCESS.is_set())
+        budget_memory(max_memory)
         loaded = load_mission(mission)
         whole: SynthesisResult | None = None
         if loaded.strengthened:  # its verdict may come from the exact reading

@@ -46,26 +46,22 @@ def default_budget_mb() -> int:
     return max(int(config.MEMORY_BUDGET_RANGE_MB.low), int(physical * config.MEMORY_BUDGET_SHARE))
 
 
-def limit_memory(budget_mb: int | None, *, process: bool = True) -> int:
-    """Cap this process's data at ``budget_mb`` MB (the default budget when None) and return the
-    budget in force. A lower limit already set (``ulimit -d``) is kept. With ``process`` False
-    (the command runs inside a program of its own) nothing is changed."""
+def limit_memory(budget_mb: int | None) -> None:
+    """Cap this process's data at ``budget_mb`` MB (the default budget when None). A lower limit
+    already set (``ulimit -d``) is kept."""
     budget = default_budget_mb() if budget_mb is None else budget_mb
-    if not process:
-        return budget
     try:
         import resource
     except ImportError:  # no data limit on this system: the state budget alone applies
-        return budget
+        return
     soft, hard = resource.getrlimit(resource.RLIMIT_DATA)
     wanted = budget * 2**20
     if hard != resource.RLIM_INFINITY:
         wanted = min(wanted, hard)
     if soft != resource.RLIM_INFINITY and soft < wanted:
-        return soft // 2**20
+        return
     resource.setrlimit(resource.RLIMIT_DATA, (wanted, hard))
     _previous.append((soft, hard))
-    return wanted // 2**20
 
 
 def release_memory_limit() -> int | None:
